@@ -54,12 +54,25 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
      ``mask_colour_tol`` 60 RGB units from the colour just inside the mask, competing with
      the valid non-object pixels so the shadow on the table stays table).
 
-  Known limits (rendered 5-object arranged scenes, ``ycbgap bench recognition``): a bowl's
-  front wall and its interior meet only across the rim's top edge, which has no depth, and
-  the interior seen beyond the rim lies farther away: the two stay two objects (split),
-  so a bowl scores about 0.65-0.7. An object hidden from the depth camera (a few valid
-  pixels behind another object) cannot be found. A face without depth in another colour
-  (the side of a box at a grazing angle) stays out of the mask.
+  7. Rims (``mask_rims``, `recognition.rims`): seen from above, a bowl's wall above the cut
+     is a ring in the XOZ plane; where the wall turns away at the sides of its silhouette
+     the sensor returns little depth, and the ring falls apart into the outer wall in front
+     and the inner wall beyond the rim. Two objects whose points lie on one circle (radius
+     at most ``mask_rim_max_radius`` (15 cm); at least ``mask_rim_share`` (90%) of each
+     one's points within ``mask_rim_band`` (1 cm) of it; covering together at least
+     ``mask_rim_cover`` (25%) of its 10-degree sectors without sharing many) and whose
+     masks touch in the image (within ``mask_rim_gap_px``, 6 px at 640 px width) are one
+     object, which takes the cells inside its rim. A ball, a can or a box fills a disc or a
+     rectangle of the XOZ plane, of which a 2 cm band holds at most about 40%. The merged
+     object's points are those of all its clusters.
+  8. Floors: each mask takes the valid pixels it encloses in the image whose points lie
+     over its own footprint, at any height (a bowl's floor, seen inside the rim at the
+     table's height), and the pixels without depth it encloses.
+
+  Known limits (rendered 5-object arranged scenes, ``ycbgap bench recognition``): an
+  object hidden from the depth camera (a few valid pixels behind another object) cannot be
+  found. A face without depth in another colour (the side of a box at a grazing angle)
+  stays out of the mask.
 """
 
 from __future__ import annotations
@@ -74,6 +87,7 @@ import numpy as np
 from .cloud import check_intrinsics, check_rgb, depth_to_metres
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .msac import fit_plane
+from .rims import rim_groups
 
 __all__ = [
     "YCB_CROP",
@@ -135,6 +149,17 @@ class SegmentationParams:
     mask_noise_sigmas : mask completion takes pixels higher than
         max(mask_min_height, this many standard deviations of the table's depth noise) above
         the table (3 chosen; the noise is measured on each frame, module notes).
+    mask_rims : with mask completion, join the objects that are arcs of one rim (module
+        notes, step 7).
+    mask_rim_max_radius : largest rim radius, metres (0.15 chosen: YCB's bowl is 8 cm).
+    mask_rim_band : distance within which a point lies on the rim circle, metres (1 cm,
+        one cell).
+    mask_rim_share : least share of each arc's points on the circle (0.9 chosen; measured:
+        the arcs of a bowl 0.97-1.0, other pairs of objects at most 0.82).
+    mask_rim_cover : least share of the circle's 10-degree sectors the arcs cover together
+        (0.25 chosen; measured: bowls 0.28-0.75, other pairs at most 0.19).
+    mask_rim_gap_px : greatest image distance between the masks of two arcs, pixels at 640
+        px width (6 chosen; measured: 1-4.2 for bowls, at least 37 for other pairs).
     mask_completion : build pixel masks from the full-resolution cloud (module notes);
         False: a mask is the valid pixels above the noise height in its cluster's own
         cells (steps 5 only).
@@ -177,6 +202,12 @@ class SegmentationParams:
     mask_merge_cells: int = 10
     mask_fill_px: int = 12
     mask_colour_tol: float = 60.0
+    mask_rims: bool = True
+    mask_rim_max_radius: float = 0.15
+    mask_rim_band: float = 0.01
+    mask_rim_share: float = 0.9
+    mask_rim_cover: float = 0.25
+    mask_rim_gap_px: int = 6
     mask_completion: bool = True
     mask_recover: bool = True
     mask_fill_invalid: bool = True
@@ -242,6 +273,14 @@ class SegmentationParams:
                      "mask_fill_px"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for name in ("mask_rim_max_radius", "mask_rim_band"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        for name in ("mask_rim_share", "mask_rim_cover"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+        if int(self.mask_rim_gap_px) < 0:
+            raise ValueError(f"mask_rim_gap_px must be >= 0, got {self.mask_rim_gap_px}")
         if not self.mask_colour_tol >= 0:
             raise ValueError(f"mask_colour_tol must be >= 0, got {self.mask_colour_tol}")
         if self.object_points not in ("denoised", "footprint"):
@@ -516,7 +555,8 @@ def segment(
     height = cam_all @ level[1, :3].astype(np.float32) + np.float32(level[1, 3])
     up = np.flatnonzero(inside_all & (height > min(cut, min_height)))
     lev_all = cam_all[up].astype(np.float64) @ level[:3, :3].T + level[:3, 3]
-    pix = _Pixels(valid[up], lev_all, depth_m.shape, cut, min_height, ~np.isfinite(depth_m))
+    pix = _Pixels(valid[up], lev_all, depth_m.shape, cut, min_height, ~np.isfinite(depth_m),
+                  depth_m, K, level)
     objects = _cluster(G, flat, G_all, flat_all, colours, pix, p)  # line 12
     lap("cluster")
     return Segmentation(objects, level, plane.normal, t)
@@ -566,6 +606,9 @@ class _Pixels:
     cut: float
     min_height: float
     invalid: np.ndarray
+    depth: np.ndarray
+    K: np.ndarray
+    level: np.ndarray
 
 
 def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[SegmentedObject]:
@@ -607,14 +650,21 @@ def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[Segment
     h, w = pix.shape
     lab_img = np.zeros(h * w, dtype=np.int64)
     lab_img[pix.flat] = pix_label
-    point_obj = np.zeros(count + 1, dtype=np.int64)
-    for i, g in enumerate(groups):
-        point_obj[g] = i + 1
-    own = point_obj[labels]
+    own = _own_objects(groups, labels, count)
     lab_img[flat[own > 0]] = own[own > 0]  # a cluster's own pixels are always in its mask
     lab_img = lab_img.reshape(h, w)
     if p.mask_completion and p.mask_fill_invalid:
         _fill_invalid(lab_img, pix.invalid, colours, p)
+    if p.mask_completion and p.mask_rims and len(groups) + len(recovered) > 1:
+        parts = [G[own == i + 1][:, [0, 2]] for i in range(len(groups))]
+        if recovered:
+            rec_label = _cell_labels(G_all, obj_grid, origin, p.cell_size)
+            parts += [G_all[rec_label == len(groups) + j + 1][:, [0, 2]]
+                      for j in range(len(recovered))]
+        obj_grid = _merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p)
+        own = _own_objects(groups, labels, count)
+    if p.mask_completion:
+        _fill_floors(lab_img, obj_grid, origin, pix, p)
     if p.object_points == "footprint":
         all_label = _cell_labels(G_all, obj_grid, origin, p.cell_size)
     rec_label = _cell_labels(G_all, obj_grid, origin, p.cell_size) if recovered else None
@@ -622,6 +672,8 @@ def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[Segment
     out = []
     for i in range(len(groups) + len(recovered)):
         k = i + 1
+        if (groups[i] if i < len(groups) else recovered[i - len(groups)]) is None:
+            continue  # merged into another object
         if i >= len(groups) or p.object_points == "footprint":
             sel_all = (rec_label if i >= len(groups) else all_label) == k
             pts, fl = G_all[sel_all], flat_all[sel_all]
@@ -632,6 +684,104 @@ def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[Segment
                                    recovered=i >= len(groups)))
     order = np.argsort([-len(o.points) for o in out], kind="stable")
     return [out[i] for i in order]
+
+
+def _own_objects(groups, labels, count) -> np.ndarray:
+    """(N,) object number (1..; 0: none) of each denoised point, from its cluster label."""
+    point_obj = np.zeros(count + 1, dtype=np.int64)
+    for i, g in enumerate(groups):
+        if g:
+            point_obj[g] = i + 1
+    return point_obj[labels]
+
+
+def _merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p):
+    """Merge the objects that are arcs of one rim (`recognition.rims`), in place.
+
+    Two objects merge when their points lie on one circle (`rims.same_rim`) and their masks
+    touch in the image (within ``mask_rim_gap_px`` at 640 px width): the outer wall in
+    front of a rim and the inner wall beyond it meet at the rim. The merged object takes the
+    cells inside its rim and the pixels above the noise height over them. A merged group
+    becomes None in ``groups`` (its clusters join the first's), a merged recovered object
+    None in ``recovered``.
+
+    Parameters
+    ----------
+    parts : list of (N_i, 2) XOZ points, metres, of each object (groups, then recovered).
+    lab_img : (H, W) int object numbers (1..), modified in place.
+    obj_grid : (I, J) int object number of each XOZ cell.
+
+    Returns
+    -------
+    obj_grid : the updated grid.
+    """
+    from scipy import ndimage
+
+    gap = max(1, int(round(p.mask_rim_gap_px * lab_img.shape[1] / 640.0)))
+    touching = np.zeros((len(parts) + 1, len(parts) + 1), dtype=bool)
+    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):  # one per object
+        if sl is None:
+            continue
+        box = tuple(slice(max(s.start - gap, 0), s.stop + gap) for s in sl)
+        grown = ndimage.binary_dilation(lab_img[box] == k, iterations=gap)
+        touching[k, np.unique(lab_img[box][grown])] = True
+    touching &= touching.T
+
+    def touch(a, b):
+        return bool(touching[np.ix_(np.asarray(a) + 1, np.asarray(b) + 1)].any())
+
+    found = rim_groups(parts, touch=touch, max_radius=p.mask_rim_max_radius,
+                       band=p.mask_rim_band, share=p.mask_rim_share, cover=p.mask_rim_cover)
+    ng = len(groups)
+    for members, circle in found:
+        if circle is None:
+            continue
+        first = min(members)
+        for m in members:
+            if m == first:
+                continue
+            if m < ng:  # then first < ng too
+                groups[first].extend(groups[m])
+                groups[m] = None
+            else:
+                recovered[m - ng] = None
+            lab_img[lab_img == m + 1] = first + 1
+            obj_grid = np.where(obj_grid == m + 1, first + 1, obj_grid)
+        i, j = np.indices(obj_grid.shape)
+        cx = (i + origin[0] + 0.5) * p.cell_size - circle.centre[0]
+        cz = (j + origin[1] + 0.5) * p.cell_size - circle.centre[1]
+        inside = (cx**2 + cz**2 <= circle.radius**2) & (obj_grid == 0)
+        obj_grid = np.where(inside, first + 1, obj_grid)
+        cells = _cell_labels(pix.levelled, inside.astype(np.int64), origin, p.cell_size) > 0
+        add = pix.flat[cells & (pix.levelled[:, 1] > pix.min_height)]
+        lab_img.ravel()[add[lab_img.ravel()[add] == 0]] = first + 1
+    return obj_grid
+
+
+def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
+    """Give each mask the valid pixels it encloses in the image whose points lie over its
+    own footprint, at any height (in place): the floor of a bowl, seen inside its rim at
+    the table's height; and, with ``mask_fill_invalid``, the pixels without depth it
+    encloses."""
+
+    from scipy import ndimage
+
+    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):
+        if sl is None:
+            continue
+        sub = lab_img[sl]
+        hole = ndimage.binary_fill_holes(sub == k) & (sub == 0)
+        if p.mask_fill_invalid:
+            sub[hole & pix.invalid[sl]] = k
+        hole &= ~pix.invalid[sl]
+        if not hole.any():
+            continue
+        r, c = np.nonzero(hole)
+        flat = (r + sl[0].start) * lab_img.shape[1] + (c + sl[1].start)
+        cam = _camera_points(pix.depth, pix.K, flat).astype(np.float64)
+        lev = cam @ pix.level[:3, :3].T + pix.level[:3, 3]
+        on = _cell_labels(lev, obj_grid, origin, p.cell_size) == k
+        sub[r[on], c[on]] = k
 
 
 def _components(grid, kept, occupied, low, G_all, origin, dens, p):

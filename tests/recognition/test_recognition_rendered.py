@@ -23,13 +23,22 @@ def test_rendered_scene_mean_iou(kinect_frame):
     r = score_rendered(kinect_frame)
     score, keys = r["score"], r["keys"]
     ious = dict(zip(keys, score.ious, strict=True))
-    # measured 0.823 (before mask completion was extended: 0.498, the ball missed)
-    assert score.mean_iou >= 0.78, ious
+    # measured 0.906 (0.823 before the rim merge: the bowl split in two at 0.65; 0.498
+    # before mask completion was extended: the ball missed)
+    assert score.mean_iou >= 0.88, ious
     assert score.missed == 0 and score.merged == 0 and score.spurious == 0
-    # every class but the bowl (split into front wall and interior, module notes) >= 0.8
-    assert all(v >= 0.8 for k, v in ious.items() if k != "024_bowl"), ious
-    assert ious["024_bowl"] >= 0.55, ious
+    assert score.split == 0, ious
+    assert all(v >= 0.8 for v in ious.values()), ious
+    assert ious["024_bowl"] >= 0.88, ious  # front wall and interior joined: 0.93
     assert any(o.recovered for o in r["segmentation"].objects)
+
+
+@pytest.mark.slow
+def test_rims_off_leaves_the_bowl_split(kinect_frame):
+    p = dataclasses.replace(scene_params(kinect_frame), mask_rims=False)
+    r = score_rendered(kinect_frame, p)
+    ious = dict(zip(r["keys"], r["score"].ious, strict=True))
+    assert r["score"].split == 1 and ious["024_bowl"] < 0.75, ious
 
 
 @pytest.mark.slow
@@ -41,9 +50,15 @@ def test_mask_completion_keeps_the_papers_clusters(kinect_frame):
     bare = segment(f.rgb, f.depth_registered, f.rgb_intrinsics.K,
                    dataclasses.replace(p, mask_completion=False),
                    camera_pose=f.world_from_camera, seed=0)
-    paper = sorted((tuple(o.pixels) for o in bare.objects), key=len)
-    kept = sorted((tuple(o.pixels) for o in full.objects if not o.recovered), key=len)
-    assert kept == paper  # the features see the same points
+    # the features see the same points: every object found by the paper's clusters is one
+    # or more of them whole (the arcs of one rim are joined)
+    paper = [set(o.pixels.tolist()) for o in bare.objects]
+    kept = [set(o.pixels.tolist()) for o in full.objects if not o.recovered]
+    owner = [[i for i, k in enumerate(kept) if c <= k] for c in paper]
+    assert all(len(o) == 1 for o in owner)
+    for i, k in enumerate(kept):
+        assert k == set().union(*(c for c, o in zip(paper, owner, strict=True) if o == [i]))
+    assert len(kept) < len(paper)  # the bowl's two arcs are one object
     for o in bare.objects:  # without completion: the pixels in the cluster's own cells
         assert o.mask.ravel()[o.pixels].all()
     assert sum(o.mask.sum() for o in full.objects) > 1.2 * sum(o.mask.sum() for o in bare.objects)

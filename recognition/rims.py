@@ -1,0 +1,155 @@
+"""Rims: arcs of one container's rim that depth dropouts cut into separate clusters.
+
+Seen from above, the wall of a bowl (or a mug, a pitcher) above the table cut projects onto
+the table plane as a ring. Where the wall turns away from the camera, at the left and right
+of its silhouette, a depth sensor returns little or no depth (grazing angles, edge
+dropouts), and the paper's 1 cm cells split the ring into a front arc (the outer wall) and a
+back arc (the inner wall beyond the rim). Two separate objects do not lie on one circle: a
+ball, a can or a box fills a disc or a rectangle of the XOZ plane, of which a band one cell
+wide holds at most about 40%.
+
+`rim_groups` decides which clusters are parts of one rim. Used by mask completion
+(`recognition.segmentation`); the paper's clusters themselves are never changed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Circle", "fit_circle", "same_rim", "rim_groups"]
+
+_ANGLE_BINS = 36  # 10-degree sectors for the angular cover of the arcs
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle in the table plane: ``centre`` (2,) and ``radius``, metres."""
+
+    centre: np.ndarray
+    radius: float
+
+    def residuals(self, xz: np.ndarray) -> np.ndarray:
+        """(N,) distance of each point of ``xz`` (N, 2) from the circle, metres."""
+        return np.abs(np.linalg.norm(xz - self.centre, axis=1) - self.radius)
+
+    def sectors(self, xz: np.ndarray) -> np.ndarray:
+        """(36,) bool: the 10-degree sectors around the centre holding points of ``xz``."""
+        d = xz - self.centre
+        a = (np.arctan2(d[:, 1], d[:, 0]) + np.pi) / (2 * np.pi)
+        out = np.zeros(_ANGLE_BINS, dtype=bool)
+        out[np.minimum((a * _ANGLE_BINS).astype(np.int64), _ANGLE_BINS - 1)] = True
+        return out
+
+
+def fit_circle(xz: np.ndarray) -> Circle | None:
+    """Least-squares circle through 2-D points (the algebraic fit of Kasa 1976).
+
+    Written here: it is one 3-unknown linear least-squares problem (no library is needed).
+
+    Parameters
+    ----------
+    xz : (N, 2) float, metres.
+
+    Returns
+    -------
+    Circle, or None for fewer than 3 points or collinear points.
+    """
+    xz = np.asarray(xz, dtype=np.float64)
+    if xz.ndim != 2 or xz.shape[1] != 2:
+        raise ValueError(f"xz must be an (N, 2) array, got shape {xz.shape}")
+    if len(xz) < 3:
+        return None
+    mean = xz.mean(axis=0)
+    q = xz - mean  # centred for conditioning
+    A = np.c_[2 * q, np.ones(len(q))]
+    sol, _, rank, _ = np.linalg.lstsq(A, (q**2).sum(axis=1), rcond=None)
+    if rank < 3:
+        return None
+    c = sol[:2]
+    r2 = sol[2] + c @ c
+    if not np.isfinite(r2) or r2 <= 0:
+        return None
+    return Circle(c + mean, float(np.sqrt(r2)))
+
+
+def same_rim(a: np.ndarray, b: np.ndarray, *, max_radius: float, band: float, share: float,
+             cover: float) -> Circle | None:
+    """The rim circle on which two clusters lie, or None when they are not parts of one.
+
+    Parameters
+    ----------
+    a, b : (N, 2), (M, 2) XOZ points of two clusters, metres.
+    max_radius : largest rim radius, metres.
+    band : a point lies on the circle within this distance, metres.
+    share : least share of each cluster's points on the circle.
+    cover : least share of the circle's 10-degree sectors the two cover together; their own
+        sectors may overlap by at most a quarter of the smaller one's (arcs of one rim
+        complement each other).
+    """
+    circle = fit_circle(np.concatenate([a, b]))
+    if circle is None or not 2 * band < circle.radius <= max_radius:
+        return None
+    if min((circle.residuals(a) <= band).mean(), (circle.residuals(b) <= band).mean()) < share:
+        return None
+    sa, sb = circle.sectors(a), circle.sectors(b)
+    if (sa & sb).sum() > 0.25 * min(sa.sum(), sb.sum()):
+        return None
+    if (sa | sb).mean() < cover:
+        return None
+    return circle
+
+
+def rim_groups(parts: list[np.ndarray], touch=None, **criteria) -> list[tuple[list[int], Circle | None]]:
+    """Group clusters that are arcs of one rim.
+
+    Merges greedily, one pair at a time, and refits the merged arcs: a rim may come in
+    more than two parts.
+
+    Parameters
+    ----------
+    parts : list of (N_i, 2) XOZ points, metres, one array per cluster.
+    touch : optional callable ``touch(members_a, members_b) -> bool`` on two lists of
+        indices into ``parts``: a further condition for two groups to merge (the caller's:
+        their masks touch in the image).
+    **criteria : the keyword arguments of `same_rim`.
+
+    Returns
+    -------
+    list of (indices into ``parts``, rim Circle or None for a single cluster), in order of
+    each group's first index.
+    """
+    groups: list[tuple[list[int], Circle | None]] = [([i], None) for i in range(len(parts))]
+    points = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in parts]
+    reach = 2 * criteria["max_radius"]
+    while True:  # one iteration per merge; clusters per frame are few
+        pair = _first_pair(groups, points, reach, touch, criteria)
+        if pair is None:
+            return groups
+        i, j, circle = pair
+        groups[i] = (groups[i][0] + groups[j][0], circle)
+        points[i] = np.concatenate([points[i], points[j]])
+        del groups[j], points[j]
+
+
+def _first_pair(groups, points, reach, touch, criteria):
+    """The first pair (i, j, circle) of groups that lie on one rim, or None."""
+    for i in range(len(groups)):
+        for j in range(i + 1, len(groups)):
+            if not _near(points[i], points[j], reach):
+                continue
+            if touch is not None and not touch(groups[i][0], groups[j][0]):
+                continue
+            circle = same_rim(points[i], points[j], **criteria)
+            if circle is not None:
+                return i, j, circle
+    return None
+
+
+def _near(a: np.ndarray, b: np.ndarray, reach: float) -> bool:
+    """Whether the bounding boxes of two point sets are within ``reach`` of each other."""
+    if not len(a) or not len(b):
+        return False
+    gap = np.maximum(0.0, np.maximum(a.min(0) - b.max(0), b.min(0) - a.max(0)))
+    return bool(np.hypot(*gap) <= reach)
