@@ -54,7 +54,15 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
      ``mask_colour_tol`` 60 RGB units from the colour just inside the mask, competing with
      the valid non-object pixels so the shadow on the table stays table).
 
-  7. Rims (``mask_rims``, `recognition.rims`): seen from above, a bowl's wall above the cut
+  7. Surfaces (``mask_join_pairs``): the denoise strips the sparse points of a face seen at
+     a grazing angle (the side of a box), and what is left of it can be a cluster of its
+     own a cell or two from the rest. Two objects whose masks meet in the image with at
+     least ``mask_join_pairs`` (8) pixel pairs across the border whose points are within
+     ``mask_join_dist`` (1 cm) in 3-D are one surface, so one object: two objects apart
+     meet in the image only where one hides the other, with a jump in depth of at least
+     their distance (measured: 13-117 such pairs between the parts of one box, none between
+     two objects).
+  8. Rims (``mask_rims``, `recognition.rims`): seen from above, a bowl's wall above the cut
      is a ring in the XOZ plane; where the wall turns away at the sides of its silhouette
      the sensor returns little depth, and the ring falls apart into the outer wall in front
      and the inner wall beyond the rim. Two objects whose points lie on one circle (radius
@@ -65,9 +73,18 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
      object, which takes the cells inside its rim. A ball, a can or a box fills a disc or a
      rectangle of the XOZ plane, of which a 2 cm band holds at most about 40%. The merged
      object's points are those of all its clusters.
-  8. Floors: each mask takes the valid pixels it encloses in the image whose points lie
-     over its own footprint, at any height (a bowl's floor, seen inside the rim at the
-     table's height), and the pixels without depth it encloses.
+  9. Floors: each mask takes the valid pixels it encloses in the image (after a 3 px
+     closing) whose points lie over its own footprint (the convex hull of its cells), at
+     any height (a bowl's floor, seen inside the rim at the table's height), and the pixels
+     without depth it encloses.
+  10. Edges (``mask_refine_px``): a structured-light depth edge lies a few pixels off the
+     colour edge (the correlation window and lateral noise spread a foreground object's
+     depth over the background beside it). Within ``mask_refine_px`` (2 px at 640 px
+     width) of its silhouette a pixel joins or leaves a mask when its colour is nearer, by
+     ``mask_refine_margin`` (10 RGB units), the mean colour of the mask's core nearby than
+     that of the free pixels outside nearby, or the other way round (2 chosen of 0-8 on
+     the rendered scenes of ``ycbgap bench recognition``, and checked on scenes of other
+     seeds).
 
   Known limits (rendered 5-object arranged scenes, ``ycbgap bench recognition``): an
   object hidden from the depth camera (a few valid pixels behind another object) cannot be
@@ -149,8 +166,15 @@ class SegmentationParams:
     mask_noise_sigmas : mask completion takes pixels higher than
         max(mask_min_height, this many standard deviations of the table's depth noise) above
         the table (3 chosen; the noise is measured on each frame, module notes).
+    mask_join_dist : 3-D distance within which two pixels across the border of two masks
+        lie on one surface, metres (1 cm chosen; module notes, step 7).
+    mask_join_pairs : such pixel pairs that make two objects one (8 chosen); 0: off.
+    mask_refine_px : band around each silhouette moved to the colour edge, pixels at 640
+        px width (2 chosen; module notes, step 10); 0: off.
+    mask_refine_margin : colour distance (RGB, 0-255) by which a band pixel must be nearer
+        the other side to move (10 chosen).
     mask_rims : with mask completion, join the objects that are arcs of one rim (module
-        notes, step 7).
+        notes, step 8).
     mask_rim_max_radius : largest rim radius, metres (0.15 chosen: YCB's bowl is 8 cm).
     mask_rim_band : distance within which a point lies on the rim circle, metres (1 cm,
         one cell).
@@ -202,6 +226,10 @@ class SegmentationParams:
     mask_merge_cells: int = 10
     mask_fill_px: int = 12
     mask_colour_tol: float = 60.0
+    mask_join_dist: float = 0.01
+    mask_join_pairs: int = 8
+    mask_refine_px: int = 2
+    mask_refine_margin: float = 10.0
     mask_rims: bool = True
     mask_rim_max_radius: float = 0.15
     mask_rim_band: float = 0.01
@@ -279,6 +307,13 @@ class SegmentationParams:
         for name in ("mask_rim_share", "mask_rim_cover"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+        if not self.mask_join_dist > 0:
+            raise ValueError(f"mask_join_dist must be positive, got {self.mask_join_dist}")
+        for name in ("mask_join_pairs", "mask_refine_px"):
+            if int(getattr(self, name)) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not self.mask_refine_margin >= 0:
+            raise ValueError(f"mask_refine_margin must be >= 0, got {self.mask_refine_margin}")
         if int(self.mask_rim_gap_px) < 0:
             raise ValueError(f"mask_rim_gap_px must be >= 0, got {self.mask_rim_gap_px}")
         if not self.mask_colour_tol >= 0:
@@ -655,6 +690,9 @@ def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[Segment
     lab_img = lab_img.reshape(h, w)
     if p.mask_completion and p.mask_fill_invalid:
         _fill_invalid(lab_img, pix.invalid, colours, p)
+    if p.mask_completion and p.mask_join_pairs > 0 and len(groups) + len(recovered) > 1:
+        obj_grid = _join_surfaces(lab_img, obj_grid, groups, recovered, pix, p)
+        own = _own_objects(groups, labels, count)
     if p.mask_completion and p.mask_rims and len(groups) + len(recovered) > 1:
         parts = [G[own == i + 1][:, [0, 2]] for i in range(len(groups))]
         if recovered:
@@ -665,6 +703,8 @@ def _cluster(G, flat, G_all, flat_all, colours, pix: _Pixels, p) -> list[Segment
         own = _own_objects(groups, labels, count)
     if p.mask_completion:
         _fill_floors(lab_img, obj_grid, origin, pix, p)
+    if p.mask_completion and p.mask_refine_px > 0:
+        _refine_edges(lab_img, colours, p)
     if p.object_points == "footprint":
         all_label = _cell_labels(G_all, obj_grid, origin, p.cell_size)
     rec_label = _cell_labels(G_all, obj_grid, origin, p.cell_size) if recovered else None
@@ -732,21 +772,13 @@ def _merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p):
 
     found = rim_groups(parts, touch=touch, max_radius=p.mask_rim_max_radius,
                        band=p.mask_rim_band, share=p.mask_rim_share, cover=p.mask_rim_cover)
-    ng = len(groups)
     for members, circle in found:
         if circle is None:
             continue
         first = min(members)
         for m in members:
-            if m == first:
-                continue
-            if m < ng:  # then first < ng too
-                groups[first].extend(groups[m])
-                groups[m] = None
-            else:
-                recovered[m - ng] = None
-            lab_img[lab_img == m + 1] = first + 1
-            obj_grid = np.where(obj_grid == m + 1, first + 1, obj_grid)
+            if m != first:
+                obj_grid = _merge_into(first, m, lab_img, obj_grid, groups, recovered)
         i, j = np.indices(obj_grid.shape)
         cx = (i + origin[0] + 0.5) * p.cell_size - circle.centre[0]
         cz = (j + origin[1] + 0.5) * p.cell_size - circle.centre[1]
@@ -758,19 +790,135 @@ def _merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p):
     return obj_grid
 
 
+def _merge_into(first, m, lab_img, obj_grid, groups, recovered):
+    """Merge object ``m`` into object ``first`` (indices, ``first < m``): its mask (in place),
+    its cells and its clusters; it becomes None in ``groups`` or ``recovered``. Returns the
+    updated ``obj_grid``."""
+    ng = len(groups)
+    if m < ng:  # then first < ng too
+        groups[first].extend(groups[m])
+        groups[m] = None
+    else:
+        recovered[m - ng] = None
+    lab_img[lab_img == m + 1] = first + 1
+    return np.where(obj_grid == m + 1, first + 1, obj_grid)
+
+
+def _join_surfaces(lab_img, obj_grid, groups, recovered, pix, p):
+    """Merge objects whose masks meet along a continuous surface, in place.
+
+    The denoise strips the sparse points of a face seen at a grazing angle (the side of a
+    box), and what remains of it can be a cluster of its own, a cell or two from the rest.
+    Where two masks meet in the image, a pixel pair across the border belongs to one surface
+    when their points are within ``mask_join_dist`` in 3-D; two objects apart meet in the
+    image only where one hides the other, with a jump in depth of at least their distance.
+    Objects with at least ``mask_join_pairs`` such pairs are merged (measured on the rendered
+    scenes: 13-117 pairs between the parts of one box, none between two objects). Returns
+    the updated ``obj_grid``.
+    """
+    w = lab_img.shape[1]
+    flat = lab_img.ravel()
+    valid = ~pix.invalid.ravel()
+    a_all, b_all = [], []
+    for off, cut in ((1, np.arange(flat.size) % w != w - 1), (w, np.arange(flat.size) < flat.size - w)):
+        a = np.flatnonzero(cut & (flat > 0) & valid)
+        b = a + off
+        keep = (flat[b] > 0) & (flat[b] != flat[a]) & valid[b]
+        a_all.append(a[keep])
+        b_all.append(b[keep])
+    a, b = np.concatenate(a_all), np.concatenate(b_all)
+    if not len(a):
+        return obj_grid
+    d = np.linalg.norm(_camera_points(pix.depth, pix.K, a) - _camera_points(pix.depth, pix.K, b),
+                       axis=1)
+    close = d < p.mask_join_dist
+    la, lb = flat[a[close]], flat[b[close]]
+    pairs, counts = np.unique(np.c_[np.minimum(la, lb), np.maximum(la, lb)], axis=0,
+                              return_counts=True)
+    root = np.arange(len(groups) + len(recovered) + 1)  # object number -> merged into
+    for x, y in pairs[counts >= p.mask_join_pairs]:  # one iteration per merge
+        first, m = sorted((_root(root, x), _root(root, y)))
+        if first != m:
+            obj_grid = _merge_into(first - 1, m - 1, lab_img, obj_grid, groups, recovered)
+            root[m] = first
+    return obj_grid
+
+
+def _root(root: np.ndarray, k: int) -> int:
+    while root[k] != k:
+        k = root[k]
+    return int(k)
+
+
+def _refine_edges(lab_img: np.ndarray, rgb: np.ndarray, p) -> None:
+    """Move each mask's silhouette to the colour edge, in place.
+
+    The depth edge of a structured-light sensor lies a few pixels off the colour edge: its
+    correlation window and lateral noise spread a foreground object's depth over the
+    background next to it, and its shadow takes depth from the object's own rim. Within
+    ``mask_refine_px`` (at 640 px width) of its silhouette, a pixel belongs to the mask when
+    its colour is nearer the mean colour of the mask's core nearby (pixels farther inside
+    than that) than the mean colour of what lies outside nearby (pixels of no object
+    farther outside), by at least ``mask_refine_margin`` (RGB units, 0-255); otherwise it
+    keeps its label. Other objects' pixels are never taken.
+    """
+    from scipy import ndimage
+
+    h, w = lab_img.shape
+    r = int(round(p.mask_refine_px * w / 640.0))
+    if r <= 0:
+        return
+    win = 4 * r + 1
+    col = rgb[..., :3].astype(np.float32)
+    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):  # one per object
+        if sl is None:
+            continue
+        box = tuple(slice(max(a.start - 3 * r, 0), min(a.stop + 3 * r, n))
+                    for a, n in zip(sl, (h, w), strict=True))
+        lab = lab_img[box]
+        mask = lab == k
+        core = ndimage.binary_erosion(mask, iterations=r)
+        grown = ndimage.binary_dilation(mask, iterations=r)
+        out = ~grown & (lab == 0)
+        band = grown & ~core & ((lab == 0) | mask)
+        if not core.any() or not out.any() or not band.any():
+            continue
+        c = col[box]
+        d_in = _local_distance(c, core, win)
+        d_out = _local_distance(c, out, win)
+        take = band & (d_in + p.mask_refine_margin < d_out)
+        drop = band & mask & (d_out + p.mask_refine_margin < d_in)
+        lab[take & (lab == 0)] = k
+        lab[drop] = 0
+
+
+def _local_distance(col: np.ndarray, sel: np.ndarray, win: int) -> np.ndarray:
+    """(H, W) RGB distance of each pixel from the mean colour of the ``sel`` pixels in the
+    ``win``-square window around it (inf where the window holds none)."""
+    from scipy import ndimage
+
+    n = ndimage.uniform_filter(sel.astype(np.float32), win, mode="constant")
+    total = np.stack([ndimage.uniform_filter(col[..., i] * sel, win, mode="constant")
+                      for i in range(3)], axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = total / n[..., None]
+    d = np.sqrt(((col - mean) ** 2).sum(axis=-1))
+    return np.where(n > 1e-6, d, np.inf)
+
+
 def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
     """Give each mask the valid pixels it encloses in the image whose points lie over its
-    own footprint, at any height (in place): the floor of a bowl, seen inside its rim at
+    own footprint (its cells' convex hull), at any height (in place): the floor of a bowl, seen inside its rim at
     the table's height; and, with ``mask_fill_invalid``, the pixels without depth it
     encloses."""
-
     from scipy import ndimage
 
     for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):
         if sl is None:
             continue
         sub = lab_img[sl]
-        hole = ndimage.binary_fill_holes(sub == k) & (sub == 0)
+        shut = ndimage.binary_closing(np.pad(sub == k, 3), iterations=3)[3:-3, 3:-3]
+        hole = ndimage.binary_fill_holes(shut) & (sub == 0)
         if p.mask_fill_invalid:
             sub[hole & pix.invalid[sl]] = k
         hole &= ~pix.invalid[sl]
@@ -780,8 +928,23 @@ def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
         flat = (r + sl[0].start) * lab_img.shape[1] + (c + sl[1].start)
         cam = _camera_points(pix.depth, pix.K, flat).astype(np.float64)
         lev = cam @ pix.level[:3, :3].T + pix.level[:3, 3]
-        on = _cell_labels(lev, obj_grid, origin, p.cell_size) == k
+        on = _in_hull(lev[:, [0, 2]], np.argwhere(obj_grid == k), origin, p.cell_size)
         sub[r[on], c[on]] = k
+
+
+def _in_hull(xz: np.ndarray, cells: np.ndarray, origin, cell: float) -> np.ndarray:
+    """(N,) bool: which points of ``xz`` (N, 2) lie in the convex hull of the grid cells
+    ``cells`` (M, 2) (their corners, so that one cell is a square)."""
+    from scipy.spatial import Delaunay, QhullError
+
+    if not len(cells):
+        return np.zeros(len(xz), dtype=bool)
+    corners = (cells[:, None, :] + origin + np.array([[0, 0], [0, 1], [1, 0], [1, 1]]))
+    corners = np.unique(corners.reshape(-1, 2), axis=0) * cell
+    try:
+        return Delaunay(corners).find_simplex(xz) >= 0
+    except QhullError:  # collinear cells: a degenerate hull holds nothing
+        return np.zeros(len(xz), dtype=bool)
 
 
 def _components(grid, kept, occupied, low, G_all, origin, dens, p):

@@ -80,3 +80,38 @@ def test_invalid_depth_pixels_join_the_mask_by_colour():
     assert lab[15, 15] == 1
     assert (lab[10:30, 20:30] == 1).all()
     assert (lab[30:34] == 0).all()
+
+
+def _pixels(depth):
+    from recognition.segmentation import _Pixels
+
+    K = np.array([[525.0, 0, 20], [0, 525.0, 20], [0, 0, 1]])
+    return _Pixels(np.zeros(0, np.int64), np.zeros((0, 3)), depth.shape, 0.03, 0.005,
+                   ~np.isfinite(depth), depth, K, np.eye(4))
+
+
+@pytest.mark.parametrize("step, merged", [(0.0, True), (0.05, False)])
+def test_masks_meeting_on_one_surface_are_joined(step, merged):
+    from recognition.segmentation import _join_surfaces
+
+    depth = np.full((40, 40), 1.0, dtype=np.float32)
+    depth[:, 20:] += step  # the right half is a surface 5 cm behind, or the same one
+    lab = np.zeros((40, 40), dtype=np.int64)
+    lab[5:35, 5:20], lab[5:35, 20:35] = 1, 2
+    groups, recovered = [[1], [2]], []
+    grid = np.array([[1, 2]])
+    grid = _join_surfaces(lab, grid, groups, recovered, _pixels(depth), SegmentationParams())
+    assert (np.unique(lab[5:35, 5:35]).tolist() == [1]) is merged
+    assert (groups == [[1, 2], None]) is merged
+    assert (grid.tolist() == [[1, 1]]) is merged
+
+
+def test_silhouettes_move_to_the_colour_edge():
+    from recognition.segmentation import _refine_edges
+
+    rgb = np.full((60, 60, 3), 30, dtype=np.uint8)  # a dark background
+    rgb[20:40, 20:40] = (230, 230, 230)  # a white ball's square
+    lab = np.zeros((60, 60), dtype=np.int64)
+    lab[20:42, 18:40] = 1  # its depth spread 2 px over the background below and left
+    _refine_edges(lab, rgb, SegmentationParams(mask_refine_px=32))  # 3 px at 60 px width
+    assert (lab[20:40, 20:40] == 1).all() and lab.sum() == 400
