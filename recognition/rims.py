@@ -139,10 +139,8 @@ def _first_pair(groups, points, reach, touch, criteria):
         for j in range(i + 1, len(groups)):
             if not _near(points[i], points[j], reach):
                 continue
-            if touch is not None and not touch(groups[i][0], groups[j][0]):
-                continue
             circle = same_rim(points[i], points[j], **criteria)
-            if circle is not None:
+            if circle is not None and (touch is None or touch(groups[i][0], groups[j][0])):
                 return i, j, circle
     return None
 

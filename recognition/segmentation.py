@@ -445,11 +445,19 @@ def _camera_points(depth_m, K, flat):
     h, w = depth_m.shape
     yr = ((np.arange(h) - K[1, 2]) / K[1, 1]).astype(np.float32)
     xr = ((np.arange(w) - K[0, 2]) / K[0, 0]).astype(np.float32)
+    skew = np.float32(K[0, 1] / K[0, 0])
     d = depth_m.astype(np.float32, copy=False)
     out = np.empty((len(flat), 3), dtype=np.float32)
+    if 8 * len(flat) < d.size:  # a few pixels: gather their rows and columns
+        rows, cols = np.divmod(np.asarray(flat, dtype=np.int64), w)
+        z = d.ravel()[flat]
+        out[:, 2] = z
+        out[:, 1] = z * yr[rows]
+        out[:, 0] = z * (xr[cols] - skew * yr[rows])
+        return out
     out[:, 2] = d.ravel()[flat]
     out[:, 1] = (d * yr[:, None]).ravel()[flat]
-    xr2 = xr[None, :] - np.float32(K[0, 1] / K[0, 0]) * yr[:, None] if K[0, 1] else xr[None, :]
+    xr2 = xr[None, :] - skew * yr[:, None] if K[0, 1] else xr[None, :]
     out[:, 0] = (d * xr2).ravel()[flat]
     return out
 
@@ -758,17 +766,22 @@ def _merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p):
     from scipy import ndimage
 
     gap = max(1, int(round(p.mask_rim_gap_px * lab_img.shape[1] / 640.0)))
-    touching = np.zeros((len(parts) + 1, len(parts) + 1), dtype=bool)
-    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):  # one per object
-        if sl is None:
-            continue
-        box = tuple(slice(max(s.start - gap, 0), s.stop + gap) for s in sl)
-        grown = ndimage.binary_dilation(lab_img[box] == k, iterations=gap)
-        touching[k, np.unique(lab_img[box][grown])] = True
-    touching &= touching.T
+    slices = ndimage.find_objects(lab_img)
+    near: dict[int, np.ndarray] = {}  # object index -> the object numbers its mask touches
 
-    def touch(a, b):
-        return bool(touching[np.ix_(np.asarray(a) + 1, np.asarray(b) + 1)].any())
+    def touching(i):
+        if i not in near:
+            sl = slices[i] if i < len(slices) else None
+            if sl is None:
+                near[i] = np.zeros(0, dtype=np.int64)
+            else:
+                box = tuple(slice(max(s.start - gap, 0), s.stop + gap) for s in sl)
+                grown = ndimage.binary_dilation(lab_img[box] == i + 1, iterations=gap)
+                near[i] = np.unique(lab_img[box][grown])
+        return near[i]
+
+    def touch(a, b):  # masks are merged only later: the parts' own masks decide
+        return any(np.isin(np.asarray(b) + 1, touching(i)).any() for i in a)
 
     found = rim_groups(parts, touch=touch, max_radius=p.mask_rim_max_radius,
                        band=p.mask_rim_band, share=p.mask_rim_share, cover=p.mask_rim_cover)
@@ -818,14 +831,14 @@ def _join_surfaces(lab_img, obj_grid, groups, recovered, pix, p):
     """
     w = lab_img.shape[1]
     flat = lab_img.ravel()
-    valid = ~pix.invalid.ravel()
+    on = (lab_img > 0) & ~pix.invalid
     a_all, b_all = [], []
-    for off, cut in ((1, np.arange(flat.size) % w != w - 1), (w, np.arange(flat.size) < flat.size - w)):
-        a = np.flatnonzero(cut & (flat > 0) & valid)
-        b = a + off
-        keep = (flat[b] > 0) & (flat[b] != flat[a]) & valid[b]
-        a_all.append(a[keep])
-        b_all.append(b[keep])
+    for off, (sa, sb) in ((1, (np.s_[:, :-1], np.s_[:, 1:])), (w, (np.s_[:-1], np.s_[1:]))):
+        meet = on[sa] & on[sb] & (lab_img[sa] != lab_img[sb])  # neighbours in two masks
+        r, c = np.nonzero(meet)
+        a = r * w + c
+        a_all.append(a)
+        b_all.append(a + off)
     a, b = np.concatenate(a_all), np.concatenate(b_all)
     if not len(a):
         return obj_grid
@@ -869,7 +882,6 @@ def _refine_edges(lab_img: np.ndarray, rgb: np.ndarray, p) -> None:
     if r <= 0:
         return
     win = 4 * r + 1
-    col = rgb[..., :3].astype(np.float32)
     for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):  # one per object
         if sl is None:
             continue
@@ -883,27 +895,29 @@ def _refine_edges(lab_img: np.ndarray, rgb: np.ndarray, p) -> None:
         band = grown & ~core & ((lab == 0) | mask)
         if not core.any() or not out.any() or not band.any():
             continue
-        c = col[box]
-        d_in = _local_distance(c, core, win)
-        d_out = _local_distance(c, out, win)
+        d_in, d_out = _local_distances(rgb[box][..., :3].astype(np.float32), (core, out), win)
         take = band & (d_in + p.mask_refine_margin < d_out)
         drop = band & mask & (d_out + p.mask_refine_margin < d_in)
         lab[take & (lab == 0)] = k
         lab[drop] = 0
 
 
-def _local_distance(col: np.ndarray, sel: np.ndarray, win: int) -> np.ndarray:
-    """(H, W) RGB distance of each pixel from the mean colour of the ``sel`` pixels in the
-    ``win``-square window around it (inf where the window holds none)."""
+def _local_distances(col: np.ndarray, sels, win: int) -> list[np.ndarray]:
+    """For each (H, W) bool selection of ``sels``: the RGB distance of each pixel of ``col``
+    (H, W, 3) from the mean colour of the selected pixels in the ``win``-square window
+    around it (inf where the window holds none). One filter pass for all selections."""
     from scipy import ndimage
 
-    n = ndimage.uniform_filter(sel.astype(np.float32), win, mode="constant")
-    total = np.stack([ndimage.uniform_filter(col[..., i] * sel, win, mode="constant")
-                      for i in range(3)], axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = total / n[..., None]
-    d = np.sqrt(((col - mean) ** 2).sum(axis=-1))
-    return np.where(n > 1e-6, d, np.inf)
+    stack = np.concatenate([np.concatenate([m[..., None], col * m[..., None]], axis=-1)
+                            for m in sels], axis=-1).astype(np.float32)
+    sums = ndimage.uniform_filter(stack, size=(win, win, 1), mode="constant")
+    out = []
+    for i in range(len(sels)):
+        n, total = sums[..., 4 * i], sums[..., 4 * i + 1: 4 * i + 4]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            d = np.sqrt(((col - total / n[..., None]) ** 2).sum(axis=-1))
+        out.append(np.where(n > 1e-6, d, np.inf))
+    return out
 
 
 def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
