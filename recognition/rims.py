@@ -101,7 +101,8 @@ def same_rim(a: np.ndarray, b: np.ndarray, *, max_radius: float, band: float, sh
     return circle
 
 
-def rim_groups(parts: list[np.ndarray], touch=None, **criteria) -> list[tuple[list[int], Circle | None]]:
+def rim_groups(parts: list[np.ndarray], *, max_radius: float, band: float, share: float,
+               cover: float, touch=None) -> list[tuple[list[int], Circle | None]]:
     """Group clusters that are arcs of one rim.
 
     Merges greedily, one pair at a time, and refits the merged arcs: a rim may come in
@@ -110,19 +111,20 @@ def rim_groups(parts: list[np.ndarray], touch=None, **criteria) -> list[tuple[li
     Parameters
     ----------
     parts : list of (N_i, 2) XOZ points, metres, one array per cluster.
+    max_radius, band, share, cover : the criteria of `same_rim`.
     touch : optional callable ``touch(members_a, members_b) -> bool`` on two lists of
         indices into ``parts``: a further condition for two groups to merge (the caller's:
         their masks touch in the image).
-    **criteria : the keyword arguments of `same_rim`.
 
     Returns
     -------
     list of (indices into ``parts``, rim Circle or None for a single cluster), in order of
     each group's first index.
     """
+    criteria = dict(max_radius=max_radius, band=band, share=share, cover=cover)
     groups: list[tuple[list[int], Circle | None]] = [([i], None) for i in range(len(parts))]
     points = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in parts]
-    reach = 2 * criteria["max_radius"]
+    reach = 2 * max_radius
     while True:  # one iteration per merge; clusters per frame are few
         pair = _first_pair(groups, points, reach, touch, criteria)
         if pair is None:

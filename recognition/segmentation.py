@@ -20,8 +20,10 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
   at least 500 points).
 - pixel masks (for scoring and overlays) come from "mask completion", an extension: it
   never changes the points of the paper's clusters (what the features use), only the
-  masks, and it may add objects the denoise removed whole (flagged ``recovered``).
-  ``mask_completion=False`` keeps step 5 only, on each cluster's own cells.
+  masks; it may add objects the denoise removed whole (flagged ``recovered``), and it may
+  find that several clusters are one object (steps 7 and 8: an object's points are then
+  those of all its clusters). ``mask_completion=False`` keeps step 5 only, on each
+  cluster's own cells: the paper's objects exactly.
 
   1. Regions: the 8-connected regions of the XOZ cells holding the points before denoising
      or any full-resolution pixel above the table cut (the paper's clustering applied to
