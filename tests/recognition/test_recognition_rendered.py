@@ -115,3 +115,16 @@ def test_silhouettes_move_to_the_colour_edge():
     lab[20:42, 18:40] = 1  # its depth spread 2 px over the background below and left
     _refine_edges(lab, rgb, SegmentationParams(mask_refine_px=32))  # 3 px at 60 px width
     assert (lab[20:40, 20:40] == 1).all() and lab.sum() == 400
+
+
+@pytest.mark.slow
+def test_bench_scenes_through_the_kinect_reach_0_9():
+    # the two scenes x two views of `ycbgap bench recognition` (stand-ins, Kinect v1)
+    ious = []
+    for seed in (1, 2):
+        for f in rendered_frames(seed, 2, "kinect_v1"):
+            r = score_rendered(f, seed=1)
+            assert r["score"].merged == 0 and r["score"].split == 0
+            ious.extend(r["score"].ious)
+    assert len(ious) >= 18
+    assert np.mean(ious) >= 0.9, ious  # measured 0.906
