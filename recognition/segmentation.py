@@ -1135,25 +1135,34 @@ def _fill_invalid(lab_img: np.ndarray, invalid: np.ndarray, rgb: np.ndarray, p) 
     grown_ref = np.zeros_like(col)  # the colour a growth from each pixel compares with
     _seed_colours(lab, col, cand, wp, grown_ref)
     tol2 = np.float32(p.mask_colour_tol) ** 2
+    offsets = (1, -1, wp, -wp)
+    pending = np.zeros(lab.size, dtype=bool)
+    pending[cand] = True
+    # a candidate can only change when a neighbour has just been labelled: each step looks
+    # at the candidates beside the pixels the last step labelled (the first: beside any)
+    front = cand[np.logical_or.reduce([lab[cand + off] != 0 for off in offsets])]
     for _ in range(steps):  # one iteration per pixel step, vectorised over the front
-        if not len(cand):
+        if not len(front):
             break
-        best = np.full(len(cand), np.inf, dtype=np.float32)
-        best_lab = np.zeros(len(cand), dtype=lab.dtype)
-        best_ref = np.zeros((len(cand), 3), dtype=np.float32)
-        for off in (1, -1, wp, -wp):
-            nb = cand + off
+        best = np.full(len(front), np.inf, dtype=np.float32)
+        best_lab = np.zeros(len(front), dtype=lab.dtype)
+        best_ref = np.zeros((len(front), 3), dtype=np.float32)
+        for off in offsets:
+            nb = front + off
             nl = lab[nb]
             ref = grown_ref[nb]
-            d = ((col[cand] - ref) ** 2).sum(1)
+            d = ((col[front] - ref) ** 2).sum(1)
             better = (nl != 0) & (d < best)
             best[better], best_lab[better], best_ref[better] = d[better], nl[better], ref[better]
         add = (best_lab != 0) & (best <= tol2)
         if not add.any():
             break
-        lab[cand[add]] = best_lab[add]
-        grown_ref[cand[add]] = best_ref[add]
-        cand = cand[~add]
+        added = front[add]
+        lab[added] = best_lab[add]
+        grown_ref[added] = best_ref[add]
+        pending[added] = False
+        nb = np.unique(np.concatenate([added + off for off in offsets]))
+        front = nb[pending[nb]]
     lab = lab.reshape(-1, wp)[pad:-pad, pad:-pad]
     take = (out == 0) & (lab > 0)
     out[take] = lab[take]
