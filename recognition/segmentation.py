@@ -443,25 +443,26 @@ def _keep(points_per_label, cells_per_label, p: SegmentationParams) -> np.ndarra
 
 
 def _camera_points(depth_m, K, flat):
-    """(N, 3) float32 camera-frame points of the flat pixel indices ``flat``."""
+    """(N, 3) float32 camera-frame points of the flat pixel indices ``flat``.
+
+    Gathers each pixel's row and column (faster than scaling whole images, even for most
+    of a frame's pixels)."""
     h, w = depth_m.shape
     yr = ((np.arange(h) - K[1, 2]) / K[1, 1]).astype(np.float32)
     xr = ((np.arange(w) - K[0, 2]) / K[0, 0]).astype(np.float32)
     skew = np.float32(K[0, 1] / K[0, 0])
-    d = depth_m.astype(np.float32, copy=False)
-    out = np.empty((len(flat), 3), dtype=np.float32)
-    if 8 * len(flat) < d.size:  # a few pixels: gather their rows and columns
-        rows, cols = np.divmod(np.asarray(flat, dtype=np.int64), w)
-        z = d.ravel()[flat]
-        out[:, 2] = z
-        out[:, 1] = z * yr[rows]
-        out[:, 0] = z * (xr[cols] - skew * yr[rows])
-        return out
-    out[:, 2] = d.ravel()[flat]
-    out[:, 1] = (d * yr[:, None]).ravel()[flat]
-    xr2 = xr[None, :] - skew * yr[:, None] if K[0, 1] else xr[None, :]
-    out[:, 0] = (d * xr2).ravel()[flat]
+    rows, cols = np.divmod(np.asarray(flat, dtype=np.int64), w)
+    z = depth_m.astype(np.float32, copy=False).ravel()[flat]
+    out = np.empty((len(z), 3), dtype=np.float32)
+    out[:, 2] = z
+    out[:, 1] = z * yr[rows]
+    out[:, 0] = z * (xr[cols] - skew * yr[rows])
     return out
+
+
+def _to_level(cam: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 levelled points of camera-frame points ``cam`` (N, 3)."""
+    return cam.astype(np.float64) @ level[:3, :3].T + level[:3, 3]
 
 
 def _random_subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -599,7 +600,7 @@ def segment(
     # only pixels above the table can join a mask: their height first, then x and z
     height = cam_all @ level[1, :3].astype(np.float32) + np.float32(level[1, 3])
     up = np.flatnonzero(inside_all & (height > min(cut, min_height)))
-    lev_all = cam_all[up].astype(np.float64) @ level[:3, :3].T + level[:3, 3]
+    lev_all = _to_level(cam_all[up], level)
     pix = _Pixels(valid[up], lev_all, depth_m.shape, cut, min_height, ~np.isfinite(depth_m),
                   depth_m, K, level)
     objects = _cluster(G, flat, G_all, flat_all, colours, pix, p)  # line 12
@@ -924,9 +925,9 @@ def _local_distances(col: np.ndarray, sels, win: int) -> list[np.ndarray]:
 
 def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
     """Give each mask the valid pixels it encloses in the image whose points lie over its
-    own footprint (its cells' convex hull), at any height (in place): the floor of a bowl, seen inside its rim at
-    the table's height; and, with ``mask_fill_invalid``, the pixels without depth it
-    encloses."""
+    own footprint (its cells' convex hull), at any height (in place): the floor of a bowl,
+    seen inside its rim at the table's height; and, with ``mask_fill_invalid``, the pixels
+    without depth it encloses."""
     from scipy import ndimage
 
     for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):
@@ -942,8 +943,7 @@ def _fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
             continue
         r, c = np.nonzero(hole)
         flat = (r + sl[0].start) * lab_img.shape[1] + (c + sl[1].start)
-        cam = _camera_points(pix.depth, pix.K, flat).astype(np.float64)
-        lev = cam @ pix.level[:3, :3].T + pix.level[:3, 3]
+        lev = _to_level(_camera_points(pix.depth, pix.K, flat), pix.level)
         on = _in_hull(lev[:, [0, 2]], np.argwhere(obj_grid == k), origin, p.cell_size)
         sub[r[on], c[on]] = k
 
