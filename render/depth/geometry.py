@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from sim.camera import Intrinsics
@@ -110,9 +111,74 @@ def incidence_angle(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     """Angle between the surface normal and the viewing ray, (H, W) float32 radians in
     [0, pi/2]; 0 where there is no data.
 
-    Same arithmetic as :func:`_normal_components` (bit for bit), written in place: every
-    full-frame temporary costs about as much as the arithmetic on this memory-bound path.
+    The cosine comes from one compiled pass (:func:`_incidence_cosine`), the same float32
+    arithmetic in the same order as :func:`incidence_angle_reference` (bit for bit); the
+    arccos is numpy's, as in the reference (numba's differs from it in the last bit).
     """
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be a 2-D image, got shape {depth.shape}")
+    a, b = _ray_slopes(depth.shape, intrinsics)
+    cos = _incidence_cosine(depth, a, b, np.float32(intrinsics.fx), np.float32(intrinsics.fy))
+    return np.arccos(cos, out=cos)
+
+
+def _ray_slopes(shape: tuple[int, int], intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """(u - cx) / fx per column (W,) and (v - cy) / fy per row (H,), float32."""
+    h, w = shape
+    fx, fy = np.float32(intrinsics.fx), np.float32(intrinsics.fy)
+    a = (np.arange(w, dtype=np.float32) - np.float32(intrinsics.cx)) / fx
+    b = (np.arange(h, dtype=np.float32) - np.float32(intrinsics.cy)) / fy
+    return a, b
+
+
+@numba.njit(cache=True, nogil=True)
+def _slope(p, c, n, has_p, has_n):
+    """One-sided slope at a pixel of depth ``c`` from its previous ``p`` and next ``n``
+    neighbours (``has_*``: the neighbour exists), as :func:`_one_sided_slope`: the smaller
+    step of the two whose both ends are valid, the forward one on a tie; 0 with none."""
+    big = np.float32(1e6)
+    fwd = n - c if has_n and c > 0 and n > 0 else big
+    bwd = c - p if has_p and c > 0 and p > 0 else big
+    if not has_p:
+        out = fwd
+    elif not has_n:
+        out = bwd
+    elif abs(fwd) <= abs(bwd):
+        out = fwd
+    else:
+        out = bwd
+    return np.float32(0) if out == big else out
+
+
+@numba.njit(cache=True, nogil=True)
+def _incidence_cosine(depth, a, b, fx, fy):
+    """cos of the incidence angle, (H, W) float32, 1 where depth <= 0: one pass of the
+    arithmetic of :func:`incidence_angle_reference` (float32, same order)."""
+    h, w = depth.shape
+    out = np.empty((h, w), dtype=np.float32)
+    one = np.float32(1)
+    for i in range(h):
+        for j in range(w):
+            c = depth[i, j]
+            if not c > 0:
+                out[i, j] = one
+                continue
+            gu = fx * _slope(depth[i, j - 1] if j > 0 else c, c,
+                             depth[i, j + 1] if j + 1 < w else c, j > 0, j + 1 < w)
+            gv = fy * _slope(depth[i - 1, j] if i > 0 else c, c,
+                             depth[i + 1, j] if i + 1 < h else c, i > 0, i + 1 < h)
+            nz = a[j] * gu + b[i] * gv + c
+            norm = np.sqrt(gu * gu + gv * gv + nz * nz)
+            norm = norm * np.sqrt(a[j] * a[j] + b[i] * b[i] + one)
+            cos = abs(c) / norm if norm > 0 else one
+            out[i, j] = min(cos, one)
+    return out
+
+
+def incidence_angle_reference(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """:func:`incidence_angle` in numpy alone (the reference the compiled pass is tested
+    against): the arithmetic of :func:`_normal_components`, bit for bit, written in place."""
     depth = np.asarray(depth, dtype=np.float32)
     h, w = depth.shape
     fx, fy = np.float32(intrinsics.fx), np.float32(intrinsics.fy)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from render.depth.state import DepthState
@@ -92,7 +93,29 @@ def ir_shadow(state: DepthState, rng: np.random.Generator, tolerance_px: float =
         return
     f, b = state.intrinsics.fx, state.device.baseline_m
     if state.projector_depth is not None:
-        shadow = rendered_projector_shadow(state.ideal, state.projector_depth, f, b)
+        depth = np.ascontiguousarray(state.depth)
+        _zero_rendered_shadow(np.ascontiguousarray(state.ideal),
+                              np.ascontiguousarray(state.projector_depth), depth,
+                              np.float32(f * b), np.float32(1 - 0.01), np.float32(0.001))
+        state.depth = depth
     else:
-        shadow = projector_shadow(state.depth, f, b, tolerance_px)
-    state.depth[shadow] = 0.0
+        state.depth[projector_shadow(state.depth, f, b, tolerance_px)] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _zero_rendered_shadow(depth, projector_depth, out, fb, keep, slack):
+    """Zero ``out`` where :func:`rendered_projector_shadow` finds a shadow in ``depth`` (its
+    ``tolerance`` given as ``keep`` = 1 - tolerance, the millimetre as ``slack``): the same
+    float32 arithmetic per pixel, in one pass without the full-frame index arrays."""
+    h, w = depth.shape
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            up = np.rint(np.float32(j) - fb / z)
+            if not (up >= 0 and up < w):
+                continue
+            seen = projector_depth[i, int(up)]
+            if seen > 0 and seen < z * keep - slack:
+                out[i, j] = 0

@@ -4,9 +4,10 @@ functions of depth and of the angle between surface normal and viewing ray."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from render.depth.noise_field import correlated_normal
+from render.depth.noise_field import correlated_normal, correlated_normal_reference
 from render.depth.state import DepthState
 
 #: Angles are clipped here before the theta / (pi/2 - theta) terms, which diverge at 90 degrees
@@ -19,6 +20,24 @@ def angle_term(theta: np.ndarray) -> np.ndarray:
     :data:`MAX_THETA_DEG`."""
     theta = np.minimum(np.asarray(theta, dtype=np.float32), np.float32(np.radians(MAX_THETA_DEG)))
     return theta / (np.float32(np.pi / 2) - theta)
+
+
+def angle_term_image(theta: np.ndarray) -> np.ndarray:
+    """:func:`angle_term` of an (H, W) image in one compiled pass (the same float32
+    arithmetic, bit for bit)."""
+    return _angle_term_2d(np.ascontiguousarray(theta, dtype=np.float32),
+                          np.float32(np.radians(MAX_THETA_DEG)), np.float32(np.pi / 2))
+
+
+@numba.njit(cache=True, nogil=True)
+def _angle_term_2d(theta, largest, right_angle):
+    h, w = theta.shape
+    out = np.empty((h, w), dtype=np.float32)
+    for i in range(h):
+        for j in range(w):
+            t = min(theta[i, j], largest)
+            out[i, j] = t / (right_angle - t)
+    return out
 
 
 def axial_sigma_from_term(z: np.ndarray, term: np.ndarray) -> np.ndarray:
@@ -83,6 +102,22 @@ def axial_noise(state: DepthState, rng: np.random.Generator, scale: float = 1.0,
         the published curve.
     """
     z = state.depth
+    step = state.device.disparity_step_px
+    quantised = (subtract_quantisation and step > 0 and state.device.baseline_m > 0
+                 and "disparity_quantisation" in state.enabled_stages)
+    q = step / (state.intrinsics.fx * state.device.baseline_m) if quantised else 0.0
+    term = state.angle_term
+    noise = correlated_normal(rng, z.shape, window_px)
+    state.depth = _add_axial_noise(np.ascontiguousarray(z), term, noise, np.float32(scale),
+                                   scale != 1, np.float32(q), quantised)
+
+
+def axial_noise_reference(state: DepthState, rng: np.random.Generator, scale: float = 1.0,
+                          subtract_quantisation: bool = True,
+                          window_px: int | list[int] = 1) -> None:
+    """:func:`axial_noise` in numpy alone (the reference the compiled pass is tested
+    against): the same draws and float32 operations, so the same depth bit for bit."""
+    z = state.depth
     valid = z > 0
     sigma = axial_sigma_from_term(z, state.angle_term)
     if scale != 1:
@@ -98,12 +133,38 @@ def axial_noise(state: DepthState, rng: np.random.Generator, scale: float = 1.0,
         sigma -= q
         np.maximum(sigma, np.float32(0), out=sigma)
         np.sqrt(sigma, out=sigma)
-    noise = correlated_normal(rng, z.shape, window_px)
+    noise = correlated_normal_reference(rng, z.shape, window_px)
     noise *= sigma
     noise += z
     np.maximum(noise, np.float32(1e-4), out=noise)
     noise[~valid] = 0
     state.depth = noise
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_axial_noise(z, term, noise, scale, scaled, q_per_z2, quantised):
+    """z + sigma * noise per pixel (at least 0.1 mm; 0 where z <= 0), written into ``noise``:
+    the float32 operations of :func:`axial_noise_reference` in the same order, one pass.
+    ``q_per_z2`` is the depth step of one disparity quantum per z^2."""
+    h, w = z.shape
+    for i in range(h):
+        for j in range(w):
+            d = z[i, j]
+            if not d > 0:
+                noise[i, j] = np.float32(0)
+                continue
+            sigma = d - np.float32(0.4)
+            sigma = sigma * sigma * np.float32(0.0019) + np.float32(0.0012)
+            t = term[i, j]
+            sigma = sigma + np.float32(0.0001) / np.sqrt(max(d, np.float32(1e-6))) * (t * t)
+            if scaled:
+                sigma = sigma * scale
+            if quantised:
+                q = d * d * q_per_z2
+                q = q * q / np.float32(12)
+                sigma = np.sqrt(max(sigma * sigma - q, np.float32(0)))
+            noise[i, j] = max(noise[i, j] * sigma + d, np.float32(1e-4))
+    return noise
 
 
 def lateral_noise(state: DepthState, rng: np.random.Generator,
@@ -112,9 +173,33 @@ def lateral_noise(state: DepthState, rng: np.random.Generator,
     resampled as in :func:`render.depth.handa2014.lateral_jitter`; ``window_px`` correlates
     the shifts of neighbouring pixels (:mod:`render.depth.noise_field`; 1: independent)."""
     shape = (state.intrinsics.height, state.intrinsics.width)
-    sigma = lateral_sigma_from_term(state.angle_term)
     du = correlated_normal(rng, shape, window_px)
     dv = correlated_normal(rng, shape, window_px)
+    _times_lateral_sigma(du, dv, state.angle_term)
+    state.shift(du, dv, edge_threshold_m)
+
+
+def lateral_noise_reference(state: DepthState, rng: np.random.Generator,
+                            edge_threshold_m: float = 0.05,
+                            window_px: int | list[int] = 1) -> None:
+    """:func:`lateral_noise` in numpy alone (the reference the compiled pass is tested
+    against; the same draws and shifts bit for bit)."""
+    shape = (state.intrinsics.height, state.intrinsics.width)
+    sigma = lateral_sigma_from_term(state.angle_term)
+    du = correlated_normal_reference(rng, shape, window_px)
+    dv = correlated_normal_reference(rng, shape, window_px)
     du *= sigma
     dv *= sigma
     state.shift(du, dv, edge_threshold_m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _times_lateral_sigma(du, dv, term):
+    """Multiply ``du`` and ``dv`` (H, W) float32 in place by :func:`lateral_sigma_from_term`
+    of ``term`` (the same float32 operations)."""
+    h, w = term.shape
+    for i in range(h):
+        for j in range(w):
+            sigma = term[i, j] * np.float32(0.035) + np.float32(0.8)
+            du[i, j] *= sigma
+            dv[i, j] *= sigma

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 
@@ -59,12 +60,95 @@ def correlated_normal(rng: np.random.Generator, shape: tuple[int, int],
                                mode="wrap")
         field *= np.float32(np.sqrt(wx * wy))
         return field
-    cx, cy = _cell(wx), _cell(wy)
+    coarse, (cx, cy) = coarse_field(rng, shape, (wx, wy)), (_cell(wx), _cell(wy))
+    return _interpolate(coarse, *_phase_weights(cy), *_phase_weights(cx), h, w)
+
+
+def correlated_normal_at(rng: np.random.Generator, shape: tuple[int, int],
+                         window_px: int | Sequence[int], index: np.ndarray) -> np.ndarray:
+    """``correlated_normal(rng, shape, window_px).ravel()[index]``, the same draws and values,
+    (N,) float32 for flat ``index`` into ``shape``; for a wide window and pixels that are few
+    (under an eighth of ``shape``) evaluated at those pixels alone (:func:`interpolate_at`)."""
+    wx, wy = window_shape(window_px)
+    index = np.asarray(index, dtype=np.intp)
+    if max(wx, wy) <= 3 or 8 * index.size > shape[0] * shape[1]:
+        return correlated_normal(rng, shape, window_px).ravel().take(index)  # the whole field
+    coarse = coarse_field(rng, shape, (wx, wy))
+    return interpolate_at(coarse, *_phase_weights(_cell(wy)), *_phase_weights(_cell(wx)),
+                          index, shape[1])
+
+
+def correlated_normal_reference(rng: np.random.Generator, shape: tuple[int, int],
+                                window_px: int | Sequence[int] = 1) -> np.ndarray:
+    """:func:`correlated_normal` in numpy alone (the reference the compiled interpolation is
+    tested against); the same draws, so the same field bit for bit."""
+    wx, wy = window_shape(window_px)
+    h, w = shape
+    if wx * wy == 1 or max(wx, wy) <= 3:
+        return correlated_normal(rng, shape, window_px)
+    coarse, (cx, cy) = coarse_field(rng, shape, (wx, wy)), (_cell(wx), _cell(wy))
+    rows = _upsample(coarse, cy, axis=0)[:h]
+    return np.ascontiguousarray(_upsample(rows, cx, axis=1)[:, :w])
+
+
+def coarse_field(rng: np.random.Generator, shape: tuple[int, int],
+                 window: tuple[int, int]) -> np.ndarray:
+    """The coarse grid of a wide window's field (see the module notes): white noise on cells
+    of :func:`_cell` pixels averaged over 2 x 2 cells, unit variance, (ceil(H / cy) + 1,
+    ceil(W / cx) + 1) float32 for a ``window`` (width, height)."""
+    h, w = shape
+    cx, cy = _cell(window[0]), _cell(window[1])
     coarse = rng.standard_normal((-(-h // cy) + 2, -(-w // cx) + 2), dtype=np.float32)
     coarse = coarse[:-1, :-1] + coarse[1:, :-1] + coarse[:-1, 1:] + coarse[1:, 1:]
     coarse *= np.float32(0.5)  # unit variance; neighbouring cells correlate 1/2
-    rows = _upsample(coarse, cy, axis=0)[:h]
-    return np.ascontiguousarray(_upsample(rows, cx, axis=1)[:, :w])
+    return coarse
+
+
+def _phase_weights(factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_weights` as two (factor,) float32 arrays (weight of the lower and the upper
+    coarse neighbour per phase)."""
+    w0 = np.empty(factor, dtype=np.float32)
+    w1 = np.empty(factor, dtype=np.float32)
+    for k, a, b in _weights(factor):
+        w0[k], w1[k] = a, b
+    return w0, w1
+
+
+@numba.njit(cache=True, nogil=True)
+def _interpolate(coarse, w0y, w1y, w0x, w1x, h, w):
+    """The (h, w) float32 field of :func:`_upsample` along rows then columns, one output
+    row at a time (the row interpolation of the coarse grid into a small buffer): the same
+    products and sums in float32 as the reference, without its intermediate image."""
+    cy, cx = w0y.size, w0x.size
+    out = np.empty((h, w), dtype=np.float32)
+    line = np.empty(coarse.shape[1], dtype=np.float32)
+    cell = np.arange(w) // cx  # per column: its cell and the two weights
+    u0, u1 = w0x[np.arange(w) % cx], w1x[np.arange(w) % cx]
+    for i in range(h):
+        r, k = i // cy, i % cy
+        a, b = w0y[k], w1y[k]
+        for c in range(coarse.shape[1]):
+            line[c] = coarse[r, c] * a + b * coarse[r + 1, c]
+        for j in range(w):
+            out[i, j] = line[cell[j]] * u0[j] + u1[j] * line[cell[j] + 1]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def interpolate_at(coarse, w0y, w1y, w0x, w1x, index, width):
+    """The field of :func:`_interpolate` at the pixels of flat ``index`` into an image
+    ``width`` wide, (N,) float32 (bit for bit the same values): for the few pixels a dropout
+    puts at risk."""
+    cy, cx = w0y.size, w0x.size
+    out = np.empty(index.size, dtype=np.float32)
+    for n in range(index.size):
+        row, col = index[n] // width, index[n] % width
+        r, ky = row // cy, row % cy
+        c, kx = col // cx, col % cx
+        a = coarse[r, c] * w0y[ky] + w1y[ky] * coarse[r + 1, c]
+        b = coarse[r, c + 1] * w0y[ky] + w1y[ky] * coarse[r + 1, c + 1]
+        out[n] = a * w0x[kx] + w1x[kx] * b
+    return out
 
 
 def _cell(window: int) -> int:

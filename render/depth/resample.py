@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 
@@ -25,6 +26,56 @@ def shift_resample(
     Returns
     -------
     (H, W) float32, metres
+
+    Notes
+    -----
+    One compiled pass (:func:`_shift_resample`), the float32 arithmetic of
+    :func:`shift_resample_reference` in the same order (bit for bit), without its full-frame
+    index and sample arrays.
+    """
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    du = np.ascontiguousarray(du, dtype=np.float32)
+    dv = np.ascontiguousarray(dv, dtype=np.float32)
+    if not depth.shape == du.shape == dv.shape or depth.ndim != 2:
+        raise ValueError(f"depth, du and dv must be 2-D images of one shape, got {depth.shape}, "
+                         f"{du.shape} and {dv.shape}")
+    return _shift_resample(depth, du, dv, np.float32(edge_threshold_m))
+
+
+@numba.njit(cache=True, nogil=True)
+def _shift_resample(depth, du, dv, threshold):
+    """Per pixel: the position clipped to the image, its 2x2 cell (edge copies past the last
+    row and column), bilinear inside a cell spanning at most ``threshold`` with no hole, the
+    nearest of the four otherwise; as :func:`shift_resample_reference`."""
+    h, w = depth.shape
+    out = np.empty((h, w), dtype=np.float32)
+    zero, half = np.float32(0), np.float32(0.5)
+    hi_x, hi_y = np.float32(w - 1), np.float32(h - 1)
+    for i in range(h):
+        for j in range(w):
+            x = min(max(du[i, j] + np.float32(j), zero), hi_x)
+            y = min(max(dv[i, j] + np.float32(i), zero), hi_y)
+            x0, y0 = int(x), int(y)
+            x1, y1 = min(x0 + 1, w - 1), min(y0 + 1, h - 1)
+            tx, ty = x - np.float32(x0), y - np.float32(y0)
+            d00, d01 = depth[y0, x0], depth[y0, x1]
+            d10, d11 = depth[y1, x0], depth[y1, x1]
+            lo = min(min(d00, d01), min(d10, d11))
+            hi = max(max(d00, d01), max(d10, d11))
+            if hi - lo > threshold or lo <= zero:
+                out[i, j] = depth[y1 if ty >= half else y0, x1 if tx >= half else x0]
+            else:
+                top = (d01 - d00) * tx + d00
+                bottom = (d11 - d10) * tx + d10
+                out[i, j] = (bottom - top) * ty + top
+    return out
+
+
+def shift_resample_reference(
+    depth: np.ndarray, du: np.ndarray, dv: np.ndarray, edge_threshold_m: float = 0.05
+) -> np.ndarray:
+    """:func:`shift_resample` in numpy alone (the reference the compiled pass is tested
+    against).
 
     Notes
     -----

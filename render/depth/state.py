@@ -150,7 +150,7 @@ class DepthState:
         :data:`render.depth.nguyen2012.MAX_THETA_DEG` (computed once), the factor the
         Nguyen 2012 and Fankhauser 2015 sigmas share."""
         if self._angle_term is None:
-            from render.depth.nguyen2012 import angle_term
+            from render.depth.nguyen2012 import angle_term_image
 
-            self._angle_term = angle_term(self.theta)
+            self._angle_term = angle_term_image(self.theta)
         return self._angle_term
