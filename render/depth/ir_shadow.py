@@ -17,11 +17,12 @@ def projector_shadow(depth: np.ndarray, focal_px: float, baseline_m: float,
     ``z`` lies on projector column ``u_p = u - f b / z`` of the same row. Along a row, a point is
     lit only when every point to its right (towards the projector) lies on a larger projector
     column: the z-buffer of the projector's view reduces to a reversed running minimum, exact
-    for this geometry and vectorised.
+    for this geometry.
 
     Parameters
     ----------
-    depth : (H, W) float32, metres (0 = none)
+    depth : (H, W) float32, metres (0 = none); compiled, one pass per row
+        (:func:`projector_shadow_reference` is the numpy formulation).
     focal_px : float
         Depth-camera focal length along x, pixels.
     baseline_m : float
@@ -35,6 +36,32 @@ def projector_shadow(depth: np.ndarray, focal_px: float, baseline_m: float,
     shadow : (H, W) bool
         True where a surface is seen by the camera but not lit by the projector.
     """
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    return _shadowed_along_rows(depth, np.float32(focal_px * baseline_m),
+                                np.float32(tolerance_px))
+
+
+@numba.njit(cache=True, nogil=True)
+def _shadowed_along_rows(depth, fb, tolerance):
+    """The reversed running minimum of :func:`projector_shadow_reference` in one pass per row
+    from the right (the same float32 arithmetic), (H, W) bool."""
+    h, w = depth.shape
+    out = np.zeros((h, w), dtype=np.bool_)
+    for i in range(h):
+        right_min = np.float32(np.inf)  # smallest projector column right of j
+        for j in range(w - 1, -1, -1):
+            z = depth[i, j]
+            if z > 0:
+                up = np.float32(j) - fb / z
+                out[i, j] = up >= right_min + tolerance
+                right_min = min(right_min, up)
+    return out
+
+
+def projector_shadow_reference(depth: np.ndarray, focal_px: float, baseline_m: float,
+                               tolerance_px: float = 0.25) -> np.ndarray:
+    """:func:`projector_shadow` in numpy alone (the reference the compiled pass is tested
+    against)."""
     h, w = depth.shape
     valid = depth > 0
     u = np.arange(w, dtype=np.float32)[None, :]

@@ -24,7 +24,12 @@ from render.depth.dropouts import (
     range_dropout_reference,
 )
 from render.depth.geometry import incidence_angle, incidence_angle_reference
-from render.depth.ir_shadow import ir_shadow, rendered_projector_shadow
+from render.depth.ir_shadow import (
+    ir_shadow,
+    projector_shadow,
+    projector_shadow_reference,
+    rendered_projector_shadow,
+)
 from render.depth.nguyen2012 import (
     angle_term,
     angle_term_image,
@@ -241,6 +246,15 @@ def test_ir_shadow_equals_rendered_projector_shadow(seed):
     assert np.count_nonzero(expected) < np.count_nonzero(depth)
 
 
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("tolerance", [0.25, 0.0, 3.0])
+def test_projector_shadow_equals_reference(seed, tolerance):
+    depth = scene(seed)
+    fast = projector_shadow(depth, SMALL.fx, 0.075, tolerance)
+    assert same_bits(fast, projector_shadow_reference(depth, SMALL.fx, 0.075, tolerance))
+    assert fast.any()
+
+
 REFERENCE_STAGES = {**DEPTH_STAGES, "axial_noise": axial_noise_reference,
                     "lateral_noise": lateral_noise_reference,
                     "range_dropout": range_dropout_reference,
@@ -252,19 +266,25 @@ REFERENCE_STAGES = {**DEPTH_STAGES, "axial_noise": axial_noise_reference,
 
 
 def _ir_shadow_reference(state, rng, tolerance_px=0.25):
-    shadow = rendered_projector_shadow(state.ideal, state.projector_depth, state.intrinsics.fx,
-                                       state.device.baseline_m)
+    f, b = state.intrinsics.fx, state.device.baseline_m
+    if state.projector_depth is not None:
+        shadow = rendered_projector_shadow(state.ideal, state.projector_depth, f, b)
+    else:
+        shadow = projector_shadow_reference(state.depth, f, b, tolerance_px)
     state.depth[shadow] = 0.0
 
 
-@pytest.mark.parametrize("name", ["kinect_v1", "xtion"])
-def test_whole_structured_light_chain_equals_the_numpy_chain(name, monkeypatch):
+@pytest.mark.parametrize("name, rendered_projector", [("kinect_v1", True), ("xtion", True),
+                                                      ("kinect_v1", False)])
+def test_whole_structured_light_chain_equals_the_numpy_chain(name, rendered_projector,
+                                                             monkeypatch):
     # Every compiled pass swapped for its numpy reference, the shared angles and the lazy
     # resampling included: the same frame bit for bit at 640x480.
     sensor = get_sensor(name)
     k = sensor.depth_intrinsics
     depth = scene(21, k)
-    projector = np.roll(depth, 8, axis=1)  # a stand-in for the projector's view
+    # A stand-in for the projector's view; without it the shadow comes from the depth alone.
+    projector = np.roll(depth, 8, axis=1) if rendered_projector else None
     reflectance = np.random.default_rng(3).uniform(0, 0.3, depth.shape).astype(np.float32)
 
     def chain(registry):
