@@ -13,6 +13,8 @@ device registers depth with a slightly wrong extrinsic), ``depth_stages`` (see
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -173,7 +175,8 @@ def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConf
                    *keys: int | str, ir_reflectance: np.ndarray | None = None,
                    specularity: np.ndarray | None = None,
                    projector_depth: np.ndarray | None = None,
-                   timings: dict[str, float] | None = None) -> np.ndarray:
+                   timings: dict[str, float] | None = None,
+                   clock: Callable[[], float] = time.perf_counter) -> np.ndarray:
     """Run a sensor's depth chain on an ideal depth image.
 
     Parameters
@@ -190,7 +193,8 @@ def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConf
         Depth rendered from the projector's pose, for the IR shadow (without it the shadow is
         found from ``depth`` alone).
     timings : dict, optional
-        Filled with seconds per stage.
+        Filled with seconds per stage, measured by ``clock`` (wall-clock time by default; see
+        :func:`render.stages.run_chain`).
 
     Returns
     -------
@@ -200,7 +204,8 @@ def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConf
                        ir_reflectance=ir_reflectance, specularity=specularity,
                        projector_depth=projector_depth,
                        enabled_stages=frozenset(s.name for s in sensor.depth_stages if s.enabled))
-    run_chain(sensor.depth_stages, DEPTH_STAGES, state, seed, *keys, "depth", timings=timings)
+    run_chain(sensor.depth_stages, DEPTH_STAGES, state, seed, *keys, "depth", timings=timings,
+              clock=clock)
     return state.depth
 
 

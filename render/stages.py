@@ -83,6 +83,7 @@ def run_chain(
     seed: int,
     *keys: int | str,
     timings: dict[str, float] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> Any:
     """Run the enabled ``stages`` in order on ``state`` (modified in place) and return it.
 
@@ -97,6 +98,9 @@ def run_chain(
         Frame seed; each stage gets ``stage_rng(seed, *keys, name)``.
     timings : dict, optional
         When given, seconds spent per stage are stored in it under the stage name.
+    clock : callable, optional
+        What ``timings`` measure: wall-clock time (default) or, say, ``time.process_time``
+        (CPU time of this process, steadier on a shared machine).
     """
     for stage in stages:
         if stage.name not in registry:
@@ -104,8 +108,8 @@ def run_chain(
     for stage in stages:
         if not stage.enabled:
             continue
-        start = time.perf_counter()
+        start = clock()
         registry[stage.name](state, stage_rng(seed, *keys, stage.name), **stage.params)
         if timings is not None:
-            timings[stage.name] = time.perf_counter() - start
+            timings[stage.name] = clock() - start
     return state

@@ -28,7 +28,9 @@ def register(subparsers) -> None:
                     "colour, with the cost of every sensor stage, on a settled 5-object scene "
                     "(real meshes from --ycb-root or $YCBGAP_YCB_ROOT, else stand-ins). Ratios "
                     "are against the ideal render of the same run; the scene is lit by the lab "
-                    "lights for every sensor.")
+                    "lights for every sensor. Stage times inside frames are wall-clock; the "
+                    "Kinect v1 depth chain is also timed in CPU time of this process, per stage, "
+                    "on a frame's inputs (steadier on a shared machine).")
     add_ycb_root(parser)
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per measurement")
     parser.add_argument("--objects", type=int, default=5)
@@ -47,7 +49,7 @@ def _median_ms(samples: list[dict[str, float]]) -> dict[str, float]:
 
 
 def _measure(args) -> dict:
-    from render import default_cameras, get_sensor, scene_from_settled, simulate_depth
+    from render import default_cameras, get_sensor, scene_from_settled
     from render.depth.geometry import incidence_angle
     from render.depth_png import kinect_v1_depth_chain, to_uint16_mm
     from render.lighting import lab
@@ -103,15 +105,17 @@ def _measure(args) -> dict:
                                            if not k.startswith("stage_")},
                              "stages_total_ms": sum(stages_ms.values())}
         result["sensors"] = sensors
+        totals, stages_cpu = _depth_chain_cpu(renderer, camera.pose,
+                                              _at_640(get_sensor("kinect_v1")),
+                                              max(3 * args.repeats, 15))
+        result["kinect_v1_depth_chain_cpu"] = summary(totals)
+        result["kinect_v1_depth_stages_cpu_ms"] = stages_cpu
     intr = get_sensor("kinect_v1").depth_intrinsics
     png = to_uint16_mm(depth)
     result["kinect_v1_depth_png_chain"] = summary(
         time_runs(lambda: kinect_v1_depth_chain(png, intr, 0), args.repeats, warmup=1))
     result["incidence_angle"] = summary(
         time_runs(lambda: incidence_angle(depth, intr), args.repeats))
-    v1 = get_sensor("kinect_v1")
-    result["kinect_v1_depth_chain_cpu"] = summary(
-        _cpu_runs(lambda: simulate_depth(depth, intr, v1, 0), args.repeats))
     result["load_average"] = {"before": list(load_before), "after": list(os.getloadavg())}
     ideal_ms = result["ideal"]["median_ms"]
     for entry in sensors.values():
@@ -128,16 +132,36 @@ def _measure(args) -> dict:
     return result
 
 
-def _cpu_runs(fn, repeats: int) -> list[float]:
-    """CPU seconds of this process per call (one untimed call first): on a machine shared with
-    other work, closer to the code's own cost than wall-clock time."""
-    fn()
-    out = []
-    for _ in range(repeats):
+def _depth_chain_cpu(renderer, pose, sensor, runs: int) -> tuple[list[float], dict]:
+    """CPU seconds of this process per call of ``sensor``'s depth chain on the inputs a frame
+    gives it (the depth camera's view, the projector's depth, the near-infrared reflectance),
+    and the median milliseconds per stage; one untimed call first (compiled kernels load).
+    On a machine shared with other work, closer to the code's own cost than wall-clock."""
+    from render.sensors import simulate_depth
+    from render.views import _depth_inputs, near_infrared_reflectance
+
+    k = sensor.rgb_intrinsics
+    renderer.set_view(k, pose)
+    inputs = _depth_inputs(renderer, pose, sensor, (renderer.albedo(), *renderer.labels_and_depth()),
+                           k)
+    ir = near_infrared_reflectance(inputs.ir_albedo)
+
+    def chain(seed: int, timings: dict | None = None):
+        simulate_depth(inputs.depth, inputs.intrinsics, sensor, seed, 0, ir_reflectance=ir,
+                       specularity=inputs.specularity, projector_depth=inputs.projector_depth,
+                       timings=timings, clock=time.process_time)
+
+    chain(0)
+    totals: list[float] = []
+    stages: list[dict[str, float]] = []
+    for i in range(runs):
+        t: dict[str, float] = {}
         start = time.process_time()
-        fn()
-        out.append(time.process_time() - start)
-    return out
+        chain(i, t)
+        totals.append(time.process_time() - start)
+        stages.append(t)
+    medians = _median_ms(stages)
+    return totals, {s.name: medians[s.name] for s in sensor.depth_stages if s.name in medians}
 
 
 def _depth_stage_names() -> set[str]:
@@ -167,7 +191,7 @@ def run(args) -> int:
         for stage, ms in s["stages_ms"].items():
             print(f"      stage {stage:<22} {ms:8.2f} ms  {ms / ideal:5.2f}x ideal")
     d = result["kinect_v1_depth_stages_ms"]
-    print(f"  kinect_v1 depth stages together {d:.1f} ms per frame: "
+    print(f"  kinect_v1 depth stages together {d:.1f} ms per frame (wall-clock): "
           f"{result['kinect_v1_depth_stages_vs_budget']:.2f}x the {STAGE_BUDGET_MS:.0f} ms aim")
     png = result["kinect_v1_depth_png_chain"]["median_ms"]
     print(f"  kinect_v1 depth chain on a uint16 PNG {png:.1f} ms "
@@ -175,8 +199,12 @@ def run(args) -> int:
           f"~{SIMKINECT_REFERENCE_MS:.0f} ms reference simkinect, quoted from facts.md)")
     print(f"  incidence angles (shared by the angle-dependent stages) "
           f"{result['incidence_angle']['median_ms']:.1f} ms")
-    cpu = result["kinect_v1_depth_chain_cpu"]["median_ms"]
-    print(f"  kinect_v1 depth stages on the ideal depth, CPU time of this process {cpu:.1f} ms")
+    cpu = result["kinect_v1_depth_chain_cpu"]
+    print(f"  kinect_v1 depth chain on a frame's inputs, CPU time of this process (median of "
+          f"{cpu['runs']}) {cpu['median_ms']:.1f} ms: {cpu['median_ms'] / STAGE_BUDGET_MS:.2f}x "
+          f"the {STAGE_BUDGET_MS:.0f} ms aim")
+    for stage, ms in result["kinect_v1_depth_stages_cpu_ms"].items():
+        print(f"      stage {stage:<22} {ms:8.2f} ms CPU")
     load = result["load_average"]
     print("  load average (1, 5, 15 min) before " + ", ".join(f"{x:.2f}" for x in load["before"])
           + "; after " + ", ".join(f"{x:.2f}" for x in load["after"]))

@@ -19,3 +19,6 @@ def test_bench_render_json(capsys):
     stages = result["sensors"]["kinect_v1"]["stages_ms"]
     assert {"ir_shadow", "correlation_window", "axial_noise", "white_balance"} <= set(stages)
     assert result["kinect_v1_depth_png_chain"]["median_ms"] > 0
+    cpu = result["kinect_v1_depth_stages_cpu_ms"]
+    assert {"ir_shadow", "lateral_noise", "dark_dropout", "correlation_window"} <= set(cpu)
+    assert result["kinect_v1_depth_chain_cpu"]["median_ms"] >= 0.9 * sum(cpu.values()) > 0
