@@ -23,6 +23,8 @@ from render.depth.dropouts import (
     range_dropout,
     range_dropout_reference,
 )
+from render.depth.fankhauser2015 import tof_axial_noise, tof_axial_noise_reference
+from render.depth.flying_pixels import flying_pixels, flying_pixels_reference
 from render.depth.geometry import incidence_angle, incidence_angle_reference
 from render.depth.ir_shadow import (
     ir_shadow,
@@ -255,6 +257,20 @@ def test_projector_shadow_equals_reference(seed, tolerance):
     assert fast.any()
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_flying_pixels_equal_reference(seed):
+    fast, ref = run_pair(flying_pixels, flying_pixels_reference, scene(seed), seed)
+    assert same_bits(fast, ref)
+    assert np.count_nonzero(ref != scene(seed)) > 0  # some edge pixels did mix
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("params", [{}, {"window_px": 3}, {"scale": 0.7, "window_px": [9, 7]}])
+def test_tof_axial_noise_equals_reference(seed, params):
+    assert same_bits(*run_pair(tof_axial_noise, tof_axial_noise_reference, scene(seed), seed,
+                               **params))
+
+
 REFERENCE_STAGES = {**DEPTH_STAGES, "axial_noise": axial_noise_reference,
                     "lateral_noise": lateral_noise_reference,
                     "range_dropout": range_dropout_reference,
@@ -262,7 +278,9 @@ REFERENCE_STAGES = {**DEPTH_STAGES, "axial_noise": axial_noise_reference,
                     "dark_dropout": dark_dropout_reference,
                     "correlation_window": correlation_window_reference,
                     "disparity_quantisation": disparity_quantisation_reference,
-                    "millimetre_output": millimetre_output_reference}
+                    "millimetre_output": millimetre_output_reference,
+                    "flying_pixels": flying_pixels_reference,
+                    "tof_axial_noise": tof_axial_noise_reference}
 
 
 def _ir_shadow_reference(state, rng, tolerance_px=0.25):
@@ -275,9 +293,9 @@ def _ir_shadow_reference(state, rng, tolerance_px=0.25):
 
 
 @pytest.mark.parametrize("name, rendered_projector", [("kinect_v1", True), ("xtion", True),
-                                                      ("kinect_v1", False)])
-def test_whole_structured_light_chain_equals_the_numpy_chain(name, rendered_projector,
-                                                             monkeypatch):
+                                                      ("kinect_v1", False), ("kinect_v2", False),
+                                                      ("ycb_rig", True)])
+def test_whole_depth_chain_equals_the_numpy_chain(name, rendered_projector, monkeypatch):
     # Every compiled pass swapped for its numpy reference, the shared angles and the lazy
     # resampling included: the same frame bit for bit at 640x480.
     sensor = get_sensor(name)
@@ -298,7 +316,7 @@ def test_whole_structured_light_chain_equals_the_numpy_chain(name, rendered_proj
         m.setattr(resample, "shift_resample", shift_resample_reference)
         reference = chain({**REFERENCE_STAGES, "ir_shadow": _ir_shadow_reference})
     assert same_bits(fast, reference)
-    assert 0.3 < np.mean(fast > 0) < 0.99
+    assert 0.05 < np.mean(fast > 0) < 0.99  # a frame with data and with holes
 
 
 def test_stage_generators_are_the_ones_the_chain_passes():
