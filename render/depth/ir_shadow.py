@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from render.depth.state import DepthState
@@ -16,11 +17,12 @@ def projector_shadow(depth: np.ndarray, focal_px: float, baseline_m: float,
     ``z`` lies on projector column ``u_p = u - f b / z`` of the same row. Along a row, a point is
     lit only when every point to its right (towards the projector) lies on a larger projector
     column: the z-buffer of the projector's view reduces to a reversed running minimum, exact
-    for this geometry and vectorised.
+    for this geometry.
 
     Parameters
     ----------
-    depth : (H, W) float32, metres (0 = none)
+    depth : (H, W) float32, metres (0 = none); compiled, one pass per row
+        (:func:`projector_shadow_reference` is the numpy formulation).
     focal_px : float
         Depth-camera focal length along x, pixels.
     baseline_m : float
@@ -34,6 +36,32 @@ def projector_shadow(depth: np.ndarray, focal_px: float, baseline_m: float,
     shadow : (H, W) bool
         True where a surface is seen by the camera but not lit by the projector.
     """
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    return _shadowed_along_rows(depth, np.float32(focal_px * baseline_m),
+                                np.float32(tolerance_px))
+
+
+@numba.njit(cache=True, nogil=True)
+def _shadowed_along_rows(depth, fb, tolerance):
+    """The reversed running minimum of :func:`projector_shadow_reference` in one pass per row
+    from the right (the same float32 arithmetic), (H, W) bool."""
+    h, w = depth.shape
+    out = np.zeros((h, w), dtype=np.bool_)
+    for i in range(h):
+        right_min = np.float32(np.inf)  # smallest projector column right of j
+        for j in range(w - 1, -1, -1):
+            z = depth[i, j]
+            if z > 0:
+                up = np.float32(j) - fb / z
+                out[i, j] = up >= right_min + tolerance
+                right_min = min(right_min, up)
+    return out
+
+
+def projector_shadow_reference(depth: np.ndarray, focal_px: float, baseline_m: float,
+                               tolerance_px: float = 0.25) -> np.ndarray:
+    """:func:`projector_shadow` in numpy alone (the reference the compiled pass is tested
+    against)."""
     h, w = depth.shape
     valid = depth > 0
     u = np.arange(w, dtype=np.float32)[None, :]
@@ -92,7 +120,29 @@ def ir_shadow(state: DepthState, rng: np.random.Generator, tolerance_px: float =
         return
     f, b = state.intrinsics.fx, state.device.baseline_m
     if state.projector_depth is not None:
-        shadow = rendered_projector_shadow(state.ideal, state.projector_depth, f, b)
+        depth = np.ascontiguousarray(state.depth)
+        _zero_rendered_shadow(np.ascontiguousarray(state.ideal),
+                              np.ascontiguousarray(state.projector_depth), depth,
+                              np.float32(f * b), np.float32(1 - 0.01), np.float32(0.001))
+        state.depth = depth
     else:
-        shadow = projector_shadow(state.depth, f, b, tolerance_px)
-    state.depth[shadow] = 0.0
+        state.depth[projector_shadow(state.depth, f, b, tolerance_px)] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _zero_rendered_shadow(depth, projector_depth, out, fb, keep, slack):
+    """Zero ``out`` where :func:`rendered_projector_shadow` finds a shadow in ``depth`` (its
+    ``tolerance`` given as ``keep`` = 1 - tolerance, the millimetre as ``slack``): the same
+    float32 arithmetic per pixel, in one pass without the full-frame index arrays."""
+    h, w = depth.shape
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            up = np.rint(np.float32(j) - fb / z)
+            if not (up >= 0 and up < w):
+                continue
+            seen = projector_depth[i, int(up)]
+            if seen > 0 and seen < z * keep - slack:
+                out[i, j] = 0
