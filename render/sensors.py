@@ -256,10 +256,24 @@ def _structured_light_stages(max_m: float) -> tuple[StageConfig, ...]:
     return set_enabled(stages, {"dot_pattern_filter": False, "lateral_jitter": False})
 
 
+#: Focal length of the Kinect v1's 640x480 depth image, pixels: the Kinect for Windows SDK's
+#: NUI_CAMERA_DEPTH_NOMINAL_FOCAL_LENGTH_IN_PIXELS, 285.63 at 320x240 (NuiImageCamera.h), a
+#: 58.5 x 45.6 degree view (the SDK's nominal depth field of view); facts.md rounds it to
+#: "about 580". It sets how much of a registered colour frame the depth covers: with 580 the
+#: depth's view was 1.5% narrower than the device's and the empty border of a registered
+#: frame correspondingly wider (the real TUM fr1 frame's border is 12.6% of the frame; a wall
+#: registered into its colour camera now leaves 13.6%, with 580 and that camera's plain fx
+#: 20%: ``tests/realism/test_registration_border.py``); and the quantisation constant
+#: f b / s = 571.26 * 0.075 * 8 = 343 agrees with the real frames' C of 342 (TUM, SUN) to 351
+#: (NYU raw) (facts.md), where 580 gave 348.
+KINECT_V1_DEPTH_FOCAL_PX = 571.26
+
+
 def kinect_v1() -> SensorConfig:
     """Microsoft Kinect v1 (structured light).
 
-    Depth 640x480, f about 580 px, projector-camera baseline 0.075 m, disparity in 1/8 px
+    Depth 640x480 with the nominal focal length of the Kinect for Windows SDK
+    (:data:`KINECT_V1_DEPTH_FOCAL_PX`), projector-camera baseline 0.075 m, disparity in 1/8 px
     (facts.md); principal point centred (assumption); depth chain
     :func:`_structured_light_stages`, registered to colour as the PS1080 does
     (:mod:`render.registration`). Colour 640x480 with f = 525 px (the common default
@@ -271,7 +285,8 @@ def kinect_v1() -> SensorConfig:
     """
     return SensorConfig(
         name="kinect_v1",
-        depth_intrinsics=Intrinsics(640, 480, 580.0, 580.0, 319.5, 239.5),
+        depth_intrinsics=Intrinsics(640, 480, KINECT_V1_DEPTH_FOCAL_PX, KINECT_V1_DEPTH_FOCAL_PX,
+                                    319.5, 239.5),
         rgb_intrinsics=Intrinsics(640, 480, 525.0, 525.0, 319.5, 239.5),
         depth_from_rgb=_translation(-0.025),
         device=DepthDevice(baseline_m=0.075, disparity_step_px=0.125, registration="ps1080"),

@@ -66,7 +66,13 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from benchmarks.realism.frames import SimulationPlan, parse_intrinsics, real_frames, simulated_frames
+    from benchmarks.realism.frames import (
+        SimulationPlan,
+        parse_intrinsics,
+        real_frames,
+        simulated_frames,
+        simulation_intrinsics,
+    )
     from benchmarks.realism.report import figure_png, report_json, signatures, summarise, table_lines, write_outputs
 
     start = time.perf_counter()
@@ -76,7 +82,7 @@ def run(args) -> int:
     plan = SimulationPlan(args.sensor, args.scenes, args.views, args.objects, args.seed,
                           str(ycb_root) if ycb_root else None, args.background)
     registered = real[0].form == "registered"
-    k = real[0].intrinsics if registered else None
+    k = simulation_intrinsics(real[0])
     real_sigs = [signatures(f, args.projector_side) for f in real]
     from render.sensors import get_sensor
 

@@ -29,6 +29,10 @@ TUM_INTRINSICS = {
     "fr2": Intrinsics(640, 480, 520.9, 521.0, 325.1, 249.7),
     "fr3": Intrinsics(640, 480, 535.4, 539.2, 320.1, 247.6),
 }
+#: TUM RGB-D colour distortion per sequence family, OpenCV order k1, k2, p1, p2, k3 (the
+#: benchmark's "File Formats" page; fr1's as shared/real/README.md lists it). The images are
+#: stored distorted; families not listed are taken as undistorted.
+TUM_DISTORTION = {"fr1": (0.2624, -0.9531, -0.0054, 0.0026, 1.1633)}
 _TUM_NAME = re.compile(r"(?:tum_|freiburg|rgbd_dataset_freiburg)_?(fr)?([123])", re.IGNORECASE)
 #: TUM depth PNGs hold 5000 units per metre (the benchmark's convention).
 TUM_DEPTH_SCALE = 5000.0
@@ -80,13 +84,92 @@ def parse_intrinsics(text: str) -> tuple[float, ...]:
     return values
 
 
-def _known_intrinsics(root: Path) -> tuple[Intrinsics, str] | None:
+def _tum_family(root: Path) -> tuple[str, str] | None:
+    """(``"fr1"``/``"fr2"``/``"fr3"``, the folder-name part that says so), or None."""
     for part in (root.name, root.parent.name):
         match = _TUM_NAME.search(part)
         if match:
-            family = f"fr{match.group(2)}"
-            return TUM_INTRINSICS[family], f"TUM {family} (from the folder name {part!r})"
+            return f"fr{match.group(2)}", part
     return None
+
+
+def _known_intrinsics(root: Path) -> tuple[Intrinsics, str] | None:
+    known = _tum_family(root)
+    if known is None:
+        return None
+    family, part = known
+    return TUM_INTRINSICS[family], f"TUM {family} (from the folder name {part!r})"
+
+
+def distort_points(x: np.ndarray, y: np.ndarray, coeffs) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's lens model (coefficients k1, k2, p1, p2, k3) on normalised pinhole coordinates.
+
+    Returns
+    -------
+    x_d, y_d : arrays like ``x``, normalised distorted coordinates
+    """
+    k1, k2, p1, p2, k3 = (list(np.ravel(coeffs)) + [0.0] * 5)[:5]
+    r2 = x * x + y * y
+    radial = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
+    return (x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+            y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)
+
+
+def undistort_points(xd: np.ndarray, yd: np.ndarray, coeffs, iterations: int = 50):
+    """Inverse of :func:`distort_points` by fixed-point iteration (as OpenCV's
+    ``undistortPoints`` does; hand-written: OpenCV is not a dependency).
+
+    Raises
+    ------
+    ValueError
+        When the iteration does not converge to 1e-9 (coefficients that fold the image).
+    """
+    k1, k2, p1, p2, k3 = (list(np.ravel(coeffs)) + [0.0] * 5)[:5]
+    x, y = np.array(xd, dtype=np.float64), np.array(yd, dtype=np.float64)
+    for _ in range(iterations):
+        r2 = x * x + y * y
+        radial = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
+        x = (xd - (2 * p1 * x * y + p2 * (r2 + 2 * x * x))) / radial
+        y = (yd - (p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)) / radial
+    back = distort_points(x, y, coeffs)
+    if not (np.allclose(back[0], xd, atol=1e-9) and np.allclose(back[1], yd, atol=1e-9)):
+        raise ValueError(f"distortion coefficients {list(coeffs)} cannot be inverted at the "
+                         "image edges")
+    return x, y
+
+
+def field_matched_pinhole(k: Intrinsics, coeffs) -> Intrinsics:
+    """The pinhole camera whose image edges see the same rays as a distorted camera's.
+
+    A simulated counterpart of a real frame is rendered as a pinhole; given the real camera's
+    pinhole intrinsics alone it would see a different field of view wherever the lens
+    distorts (TUM fr1's coefficients shrink the view: at the image edges the raw image's scale
+    is about 2.5% larger than fx, so a pinhole at fx sees 1.3 degrees more on each side, and
+    a depth camera registered into it leaves a wider empty border than the real frame has).
+    This pinhole passes through the rays of the midpoints of the four image edges (pixel
+    edges at -0.5 and W - 0.5), so the field of view and how much of it each edge of the
+    frame shows match the real frame's.
+    """
+    cx_d, cy_d = (np.array([-0.5, k.width - 0.5]) - k.cx) / k.fx, np.zeros(2)
+    xs, _ = undistort_points(cx_d, cy_d, coeffs)
+    _, ys = undistort_points(np.zeros(2), (np.array([-0.5, k.height - 0.5]) - k.cy) / k.fy, coeffs)
+    fx, fy = k.width / (xs[1] - xs[0]), k.height / (ys[1] - ys[0])
+    return Intrinsics(k.width, k.height, float(fx), float(fy), float(-0.5 - xs[0] * fx),
+                      float(-0.5 - ys[0] * fy))
+
+
+def simulation_intrinsics(frame: MeasuredFrame) -> Intrinsics | None:
+    """The colour camera to render a real frame's simulated counterparts with: for registered
+    depth, the frame's intrinsics (their field matched to the lens's distortion when the
+    frame's metadata names ``rgb_distortion`` and the image is not ``undistorted``,
+    :func:`field_matched_pinhole`); None for depth in the depth camera's own image (the
+    simulated sensor's own cameras serve)."""
+    if frame.form != "registered":
+        return None
+    coeffs = frame.metadata.get("rgb_distortion")
+    if coeffs is None or frame.metadata.get("undistorted") or not np.any(coeffs):
+        return frame.intrinsics
+    return field_matched_pinhole(frame.intrinsics, coeffs)
 
 
 def _check_size(path: Path, image: np.ndarray, k: Intrinsics) -> None:
@@ -125,6 +208,8 @@ def _bare_pair(root: Path, intrinsics: tuple | None, depth_scale: float | None) 
     else:
         k, source = known
     scale = depth_scale or (TUM_DEPTH_SCALE if known else None)
+    family = _tum_family(root) if intrinsics is None else None
+    distortion = TUM_DISTORTION.get(family[0]) if family else None
     if scale is None:
         raise ValueError(f"{root}: pass --depth-scale (depth units per metre) for this folder")
     rgb = np.repeat(rgb[..., None], 3, -1) if rgb.ndim == 2 else rgb[..., :3]
@@ -132,7 +217,8 @@ def _bare_pair(root: Path, intrinsics: tuple | None, depth_scale: float | None) 
     _check_size(depth_path, raw, k)
     yield MeasuredFrame(root.name, rgb.astype(np.uint8), raw / float(scale), k, "registered",
                         "real", {"source": "folder", "intrinsics_from": source,
-                                 "depth_scale_per_m": float(scale)})
+                                 "depth_scale_per_m": float(scale)}
+                        | ({"rgb_distortion": list(distortion)} if distortion else {}))
 
 
 def _from_frame(frame, name: str) -> MeasuredFrame:

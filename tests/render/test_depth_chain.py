@@ -45,7 +45,10 @@ def test_flat_wall_std_follows_nguyen_2012(z):
 def test_noise_rises_with_angle_as_formula():
     sensor = KINECT.only("axial_noise", "disparity_quantisation")
     measured, expected = [], []
-    for theta in (0, 30, 50, 65, 75):
+    # 3 degrees, not 0: a wall facing the camera exactly sits on a few disparity steps, whose
+    # phase biases its spread by a few percent (as above), more than the formula's 0.7% rise
+    # from 0 to 30 degrees at 1.5 m.
+    for theta in (3, 30, 50, 65, 75):
         wall = tilted_wall(K1, 1.5, theta)
         out = simulate_depth(wall, K1, sensor, seed=3)
         crop = (slice(200, 280), slice(300, 340))

@@ -159,7 +159,7 @@ def test_range_continues_past_4m_with_growing_noise(room_frame):
 
 def test_png_chain_of_a_registered_frame_runs_in_the_depth_camera(tmp_path):
     # Given a registered frame's colour intrinsics (TUM fr1, f 517), the chain quantises in
-    # the IR camera (C = 580 * 0.075 * 8 = 348, real 342) and registers back; run on the
+    # the IR camera (C = 571 * 0.075 * 8 = 343, real 342) and registers back; run on the
     # colour intrinsics as if they were the depth camera's, C would be 517 * 0.6 = 310.
     png = to_uint16_mm(room(TUM))
     out = kinect_v1_depth_chain(png, TUM, seed=0, registered=True) / 1000.0
