@@ -229,6 +229,20 @@ _REGISTRATION_ERROR = {"translation_m": [0.002, 0.001, 0.0], "rotation_deg": [0.
 _MATCHER_WINDOW = [9, 7]
 
 
+#: Near-infrared reflectances between which a PrimeSense camera loses depth on dark surfaces:
+#: all of it below ``full_below``, none above ``none_above`` (assumption, the thresholds are
+#: not published; the stage's defaults, 0.03 and 0.12, dropped a third of a 9% grey). The real
+#: TUM fr1 frame keeps 97% of its depth where its colour image's linear brightest channel is
+#: 0.02-0.05 (dark chair bases, desk legs, shadowed floor: reflectances of a few percent) and
+#: 94% at 0.01-0.02, away from edges and the border, where the same test on the simulated
+#: frames of ``ycbgap realism`` kept 0-65% (the room's black and dark-grey panels) and missed
+#: 0.8-2.7 points of depth more than with bare walls; NYU raw misses only 4% away from edges
+#: (facts.md). Black ink and carbon-black plastic (about 0.5% in the near infrared,
+#: ``render.views.near_infrared_reflectance``) still lose all of it
+#: (``tests/realism/test_dark_surfaces.py``).
+_DARK_DROPOUT = {"full_below": 0.005, "none_above": 0.02}
+
+
 def _structured_light_stages(max_m: float) -> tuple[StageConfig, ...]:
     """Depth chain of a PrimeSense structured-light camera (Kinect v1, Xtion).
 
@@ -250,7 +264,7 @@ def _structured_light_stages(max_m: float) -> tuple[StageConfig, ...]:
         "ir_shadow", ("lateral_jitter", window), ("lateral_noise", window),
         ("axial_noise", window),
         ("range_dropout", {"min_m": 0.4, "max_m": max_m, "fade_from_m": 3.5, **window}),
-        ("grazing_dropout", window), "dark_dropout", "specular_dropout",
+        ("grazing_dropout", window), ("dark_dropout", dict(_DARK_DROPOUT)), "specular_dropout",
         ("correlation_window", window), "disparity_quantisation", "dot_pattern_filter",
         "millimetre_output")
     return set_enabled(stages, {"dot_pattern_filter": False, "lateral_jitter": False})
