@@ -234,10 +234,10 @@ _MATCHER_WINDOW = [9, 7]
 #: not published; the stage's defaults, 0.03 and 0.12, dropped a third of a 9% grey). The real
 #: TUM fr1 frame keeps 97% of its depth where its colour image's linear brightest channel is
 #: 0.02-0.05 (dark chair bases, desk legs, shadowed floor: reflectances of a few percent) and
-#: 94% at 0.01-0.02, away from edges and the border, where the same test on the simulated
-#: frames of ``ycbgap realism`` kept 0-65% (the room's black and dark-grey panels) and missed
-#: 0.8-2.7 points of depth more than with bare walls; NYU raw misses only 4% away from edges
-#: (facts.md). Black ink and carbon-black plastic (about 0.5% in the near infrared,
+#: 94% at 0.01-0.02, away from edges and the border, where the two simulated views of
+#: ``ycbgap realism`` that see the room's black and dark-grey panels kept 14-65% (27-92% with
+#: these thresholds) and missed 0.8-2.7 points of depth more than with bare walls; NYU raw
+#: misses only 4% away from edges (facts.md). Black ink and carbon-black plastic (about 0.5% in the near infrared,
 #: ``render.views.near_infrared_reflectance``) still lose all of it
 #: (``tests/realism/test_dark_surfaces.py``).
 _DARK_DROPOUT = {"full_below": 0.005, "none_above": 0.02}
