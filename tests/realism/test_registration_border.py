@@ -9,6 +9,8 @@ each edge than the real image does).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -66,8 +68,7 @@ def test_a_registered_wall_leaves_the_real_frames_border(z):
 
 def test_the_former_geometry_left_a_border_too_wide():
     # The depth camera at 580 px registered into a pinhole at TUM fr1's own fx (517.3): 20%.
-    old = KINECT.__class__(**{**KINECT.__dict__,
-                              "depth_intrinsics": Intrinsics(640, 480, 580.0, 580.0, 319.5, 239.5)})
+    old = replace(KINECT, depth_intrinsics=Intrinsics(640, 480, 580.0, 580.0, 319.5, 239.5))
     reg = registered_wall(2.5, TUM_INTRINSICS["fr1"], sensor=old)
     assert border_share(reg > 0) > TUM_BORDER + 0.06
 
