@@ -44,6 +44,7 @@ from .completion import ObjectMasks, complete_masks
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .grid import Clusters, cell_labels, cluster
 from .masks import Pixels, footprint_masks
+from .outliers import sor_keep
 from .segmentation_params import YCB_CROP, SegmentationParams
 from .table import find_table, plane_threshold, table_extent
 from .touching import split_masks
@@ -244,7 +245,7 @@ def _table_noise(y: np.ndarray, peak: float, p: SegmentationParams, n: int = 20_
     return float(1.4826 * np.median(np.abs(ys - np.median(ys))))
 
 
-def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str = "open3d"):
+def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str = "grid"):
     """Boolean mask of the inliers of a statistical outlier filter (paper, Sec. III-A).
 
     A point is an outlier when the mean distance to its ``neighbours`` nearest neighbours is
@@ -252,14 +253,18 @@ def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str 
     ``pcdenoise``) above the mean of that over all points. With fewer than 2 points nothing
     is removed.
 
-    backend : "open3d" (``remove_statistical_outlier``, whose neighbour lists include the
-        point itself: asking it for ``neighbours + 1`` scales every mean distance by the same
-        factor, so the kept set is the same) or "scipy" (``cKDTree``).
+    backend : "grid" (`recognition.outliers.sor_keep`: open3d's filter on a compiled grid
+        search, the same kept set, faster), "open3d" (``remove_statistical_outlier``, whose
+        neighbour lists include the point itself: asking it for ``neighbours + 1`` scales
+        every mean distance by the same factor, so the kept set is the same) or "scipy"
+        (``cKDTree``).
     """
     n = len(points)
     if n < 2:
         return np.ones(n, dtype=bool)
     k = min(int(neighbours), n - 1)
+    if backend == "grid" and k == int(neighbours):
+        return sor_keep(points, k, std_ratio)
     if backend == "open3d" and k == int(neighbours):
         import open3d as o3d
 

@@ -44,7 +44,8 @@ class SegmentationParams:
     denoise_neighbours : beta, neighbours of the statistical filter (paper: 75; code: 50).
     denoise_std_ratio : outlier threshold in standard deviations above the mean (paper: 1).
     denoise_passes : number of denoise operations (paper: 2).
-    denoise_backend : "open3d" or "scipy" (same result; open3d is faster).
+    denoise_backend : "grid" (`recognition.outliers`, compiled), "open3d" or "scipy" (the
+        same kept set; "grid" is the fastest, ``ycbgap bench recognition``).
     cell_size : side of the XOZ clustering cells, metres (code: 1 cm).
     min_points : smallest cluster kept (paper silent; 100 chosen: a 5 cm ball 1 m away keeps
         about 200 points above the 3 cm table cut at alpha 0.6).
@@ -135,7 +136,7 @@ class SegmentationParams:
     denoise_neighbours: int = 75
     denoise_std_ratio: float = 1.0
     denoise_passes: int = 2
-    denoise_backend: str = "open3d"
+    denoise_backend: str = "grid"
     cell_size: float = 0.01
     min_points: int = 100
     keep_rule: str = "min_points"
@@ -280,9 +281,10 @@ class SegmentationParams:
             raise ValueError(
                 f"object_points must be 'denoised' or 'footprint', got {self.object_points!r}"
             )
-        if self.denoise_backend not in ("open3d", "scipy"):
+        if self.denoise_backend not in ("grid", "open3d", "scipy"):
             raise ValueError(
-                f"denoise_backend must be 'open3d' or 'scipy', got {self.denoise_backend!r}"
+                "denoise_backend must be 'grid', 'open3d' or 'scipy', got "
+                f"{self.denoise_backend!r}"
             )
         for name in ("split_colour_edge", "split_depth_jump", "split_colour_dist"):
             if not getattr(self, name) > 0:

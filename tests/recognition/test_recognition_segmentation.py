@@ -96,13 +96,14 @@ def test_denoise_backends_agree(seed):
     a = denoise(pts, 75, 1.0, "open3d")
     b = denoise(pts, 75, 1.0, "scipy")
     assert (a != b).sum() <= 2 and 0.75 < a.mean() < 0.95
+    assert np.array_equal(denoise(pts, 75, 1.0, "grid"), a)
 
 
 def test_denoise_removes_isolated_points():
     rng = np.random.default_rng(0)
     blob = rng.normal(0, 0.01, (500, 3))
     far = np.array([[1.0, 1.0, 1.0], [-1.0, 0.5, 0.2]])
-    for backend in ("open3d", "scipy"):
+    for backend in ("grid", "open3d", "scipy"):
         keep = denoise(np.vstack([blob, far]), 75, 1.0, backend)
         assert not keep[-2:].any() and keep[:500].mean() > 0.7
     assert denoise(np.zeros((1, 3)), 75, 1.0).tolist() == [True]
