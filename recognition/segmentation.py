@@ -44,7 +44,7 @@ from .completion import ObjectMasks, complete_masks
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .grid import Clusters, cell_labels, cluster
 from .masks import Pixels, footprint_masks
-from .outliers import sor_keep
+from .outliers import sor_keep, sor_passes
 from .segmentation_params import YCB_CROP, SegmentationParams
 from .table import find_table, plane_threshold, table_extent
 from .touching import split_masks
@@ -202,7 +202,12 @@ def segment(
     lap("table")
     G, flat = F[keep], flat[keep]
     G_all, flat_all = G, flat
-    for _ in range(p.denoise_passes):  # lines 10-11
+    done = 0
+    if p.denoise_backend == "grid" and len(G) > p.denoise_neighbours:  # one search
+        ok, done = sor_passes(G, int(p.denoise_neighbours), p.denoise_std_ratio,
+                              p.denoise_passes)
+        G, flat = G[ok], flat[ok]
+    for _ in range(p.denoise_passes - done):  # lines 10-11
         ok = denoise(G, p.denoise_neighbours, p.denoise_std_ratio, p.denoise_backend)
         G, flat = G[ok], flat[ok]
     lap("denoise")

@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 import recognition.segmentation as seg_mod
 from benchmarks.bench.recognition.synthetic import random_scene, synthetic_frame
-from recognition.outliers import cell_size, knn_distance_sums, sor_keep
+from recognition.outliers import cell_size, knn_distance_sums, sor_keep, sor_passes
 from recognition.segmentation import denoise, segment
 
 
@@ -62,22 +62,28 @@ def test_sor_keep_refuses_bad_k():
 
 
 def test_bench_frames_same_kept_sets_both_passes(synth_params):
-    """On the bench's frames, every denoise pass of the faithful and fast settings keeps the
-    same points with the grid as with open3d, and the segmentations are the same."""
-    seen = []
-    real = seg_mod.denoise
+    """On the bench's frames, the grid's two passes with one search keep the points that two
+    open3d passes keep, in the faithful and the fast settings, and the segmentations are
+    the same."""
+    kept = {"open3d": [], "grid": []}
+    real_denoise, real_passes = seg_mod.denoise, seg_mod.sor_passes
 
-    def spy(points, neighbours, std_ratio, backend):
-        ok = real(points, neighbours, std_ratio, backend)
-        seen.append((backend, ok))
+    def spy_denoise(points, neighbours, std_ratio, backend):
+        ok = real_denoise(points, neighbours, std_ratio, backend)
+        kept[backend].append((len(points), int(ok.sum())))
         return ok
+
+    def spy_passes(points, k, std_ratio, passes):
+        ok, done = real_passes(points, k, std_ratio, passes)
+        kept["grid"].append((len(points), int(ok.sum()), done))
+        return ok, done
 
     rng = np.random.default_rng(0)
     frames = [synthetic_frame(random_scene(rng, 5), noise_m=0.001, seed=i) for i in range(2)]
     fast = seg_mod.SegmentationParams.fast(box_centre=synth_params.box_centre,
                                            box_size=synth_params.box_size)
     try:
-        seg_mod.denoise = spy
+        seg_mod.denoise, seg_mod.sor_passes = spy_denoise, spy_passes
         for base in (synth_params, fast):
             for f in frames:
                 out = {}
@@ -88,10 +94,32 @@ def test_bench_frames_same_kept_sets_both_passes(synth_params):
                 assert len(a) == len(b) == 5
                 for x, y in zip(a, b, strict=True):
                     assert np.array_equal(x.pixels, y.pixels) and np.array_equal(x.mask, y.mask)
+                    assert np.array_equal(x.points, y.points)
     finally:
-        seg_mod.denoise = real
-    o3d_masks = [ok for be, ok in seen if be == "open3d"]
-    grid_masks = [ok for be, ok in seen if be == "grid"]
-    assert len(o3d_masks) == len(grid_masks) == 8  # 2 settings x 2 frames x 2 passes
-    for x, y in zip(o3d_masks, grid_masks, strict=True):
-        assert np.array_equal(x, y) and 0.5 < x.mean() < 1.0
+        seg_mod.denoise, seg_mod.sor_passes = real_denoise, real_passes
+    # every run: open3d's two passes, then the grid's single call doing both
+    assert len(kept["open3d"]) == 8 and len(kept["grid"]) == 4
+    for i, (n, left, done) in enumerate(kept["grid"]):
+        (n1, k1), (n2, k2) = kept["open3d"][2 * i: 2 * i + 2]
+        assert (n, done) == (n1, 2) and n2 == k1 and left == k2 < k1 < n
+
+
+@pytest.mark.parametrize("k,spare", [(8, None), (75, None), (75, 0), (75, 3), (11, 40)])
+def test_passes_with_one_search_keep_what_repeated_filters_keep(k, spare):
+    """Reused neighbour lists (re-searched where a list runs short) give exactly the kept
+    set of independent open3d passes, whatever the spare (0: every point searched again)."""
+    for name, pts in _clouds():
+        if k >= len(pts) - 1:
+            continue
+        for passes in (1, 2, 3):
+            ref = np.ones(len(pts), dtype=bool)
+            for _ in range(passes):
+                sub = np.flatnonzero(ref)
+                if k >= len(sub):
+                    break
+                ok = denoise(pts[sub], k, 1.0, "open3d")
+                ref = np.zeros(len(pts), dtype=bool)
+                ref[sub[ok]] = True
+            got, done = sor_passes(pts, k, 1.0, passes, spare=spare)
+            assert np.array_equal(got, ref), (name, k, spare, passes)
+            assert done <= passes
