@@ -5,6 +5,7 @@ Camera frame is OpenCV's: x right, y down, z forward, metres.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -13,6 +14,7 @@ __all__ = [
     "check_rgb",
     "organised_cloud",
     "camera_points",
+    "valid_camera_points",
     "to_level",
 ]
 
@@ -122,9 +124,7 @@ def camera_points(depth_m, K, flat):
     Gathers each pixel's row and column (faster than scaling whole images, even for most
     of a frame's pixels)."""
     h, w = depth_m.shape
-    yr = ((np.arange(h) - K[1, 2]) / K[1, 1]).astype(np.float32)
-    xr = ((np.arange(w) - K[0, 2]) / K[0, 0]).astype(np.float32)
-    skew = np.float32(K[0, 1] / K[0, 0])
+    yr, xr, skew = _rays(depth_m, K)
     flat = np.asarray(flat, dtype=np.intp)
     rows = flat // w
     cols = flat - rows * w  # cheaper than np.divmod
@@ -138,6 +138,72 @@ def camera_points(depth_m, K, flat):
         x -= skew * y
     np.multiply(z, x, out=out[:, 0])
     return out
+
+
+def _rays(depth_m, K):
+    """Per-row y / z and per-column x / z of the pixels' rays, float32, and the skew term
+    (the factors of `camera_points`)."""
+    h, w = depth_m.shape
+    yr = ((np.arange(h) - K[1, 2]) / K[1, 1]).astype(np.float32)
+    xr = ((np.arange(w) - K[0, 2]) / K[0, 0]).astype(np.float32)
+    return yr, xr, np.float32(K[0, 1] / K[0, 0])
+
+
+@numba.njit(cache=True)
+def _valid_points(z_img, yr, xr, skew, lo, hi, boxed):
+    h, w = z_img.shape
+    n = 0
+    for r in range(h):
+        for c in range(w):
+            if np.isfinite(z_img[r, c]):
+                n += 1
+    flat = np.empty(n, dtype=np.int64)
+    out = np.empty((n, 3), dtype=np.float32)
+    inside = np.ones(n, dtype=np.bool_)
+    i = 0
+    for r in range(h):
+        y = yr[r]
+        for c in range(w):
+            z = z_img[r, c]
+            if not np.isfinite(z):
+                continue
+            x = xr[c]
+            if skew != 0:
+                x -= skew * y
+            px, py = z * x, z * y
+            flat[i] = r * w + c
+            out[i, 0], out[i, 1], out[i, 2] = px, py, z
+            if boxed:  # compared in float64, as numpy compares float32 with float64
+                inside[i] = (lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1]
+                             and lo[2] <= z <= hi[2])
+            i += 1
+    return flat, out, inside
+
+
+def valid_camera_points(depth_m, K, lo=None, hi=None):
+    """The valid pixels, their camera-frame points and which lie in a box, in one pass.
+
+    Compiled (numba) because the numpy version makes five passes over every pixel; the
+    values are those of `camera_points` bit for bit (float32 products, tested).
+
+    Parameters
+    ----------
+    depth_m : (H, W) float32 metres, NaN where invalid; K : (3, 3) intrinsics.
+    lo, hi : (3,) float64 corners of an axis-aligned box in the camera frame, metres, or
+        None (every point inside).
+
+    Returns
+    -------
+    flat : (N,) int64 row-major indices of the finite pixels, increasing.
+    points : (N, 3) float32 metres.
+    inside : (N,) bool, lo <= point <= hi in every coordinate.
+    """
+    yr, xr, skew = _rays(depth_m, K)
+    boxed = lo is not None
+    lo = np.zeros(3) if lo is None else np.asarray(lo, dtype=np.float64)
+    hi = np.zeros(3) if hi is None else np.asarray(hi, dtype=np.float64)
+    z = np.ascontiguousarray(depth_m, dtype=np.float32)
+    return _valid_points(z, yr, xr, skew, lo, hi, boxed)
 
 
 def to_level(cam: np.ndarray, level: np.ndarray) -> np.ndarray:

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cloud import camera_points, check_intrinsics, check_rgb, depth_to_metres, to_level
+from .cloud import check_intrinsics, check_rgb, depth_to_metres, to_level, valid_camera_points
 from .completion import ObjectMasks, complete_masks
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .grid import Clusters, cell_labels, cluster
@@ -153,9 +153,7 @@ def segment(
         t[name] = (now - clock) * 1e3
         clock = now
 
-    valid = np.flatnonzero(np.isfinite(depth_m.ravel()))  # line 2
-    cam_all = camera_points(depth_m, K, valid)
-    inside_all = _in_box(cam_all, p)
+    valid, cam_all, inside_all = valid_camera_points(depth_m, K, *_box(p))  # line 2
     n_keep = int(round(p.alpha * len(valid)))  # line 3
     pick = _random_subset(len(valid), n_keep, rng)
     lap("cloud")
@@ -299,11 +297,20 @@ def _random_subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
     return np.flatnonzero(keys <= kth)[:k]
 
 
-def _in_box(pts, p: SegmentationParams) -> np.ndarray:
+def _box(p: SegmentationParams):
+    """(lo, hi) corners of the work-space box b, camera frame, metres; (None, None): none."""
     if p.box_centre is None:
-        return np.ones(len(pts), dtype=bool)
+        return None, None
     lo = np.asarray(p.box_centre) - 0.5 * np.asarray(p.box_size)
     hi = np.asarray(p.box_centre) + 0.5 * np.asarray(p.box_size)
+    return lo, hi
+
+
+def _in_box(pts, p: SegmentationParams) -> np.ndarray:
+    """The numpy reference of the box test of `valid_camera_points` (tests)."""
+    if p.box_centre is None:
+        return np.ones(len(pts), dtype=bool)
+    lo, hi = _box(p)
     ok = (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2])
     for i in (0, 1):
         c = pts[:, i]
