@@ -17,6 +17,9 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
 - after levelling the table sits at y = 0 (a translation; heights are then above the table).
 - the histogram peak is searched over all bins (the code: lowest 100 bins, ``peak_search_bins``)
   and every point below peak + offset is removed.
+- the statistical filter (lines 10-11) is open3d's ``remove_statistical_outlier``, computed
+  by `recognition.outliers` on a compiled grid neighbour search with one search for both
+  passes (the same kept set, tested; ``denoise_backend="open3d"`` calls open3d itself).
 - clusters are kept when they have at least ``min_points`` points (100); ``keep_rule =
   "authors"`` applies the code's rule instead (floor(log10 points) > floor(log10 cells) and
   at least 500 points).
