@@ -23,7 +23,7 @@ def fill_invalid(lab_img: np.ndarray, invalid: np.ndarray, rgb: np.ndarray, p) -
     from scipy import ndimage
 
     for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):
-        if sl is None:
+        if sl is None or not invalid[sl].any():  # nothing to fill (skipped: no change)
             continue
         sub = lab_img[sl]
         filled = ndimage.binary_fill_holes(sub == k) & (sub == 0) & invalid[sl]
@@ -37,6 +37,8 @@ def fill_invalid(lab_img: np.ndarray, invalid: np.ndarray, rgb: np.ndarray, p) -
     c0, c1 = max(cols[0] - steps, 0), min(cols[-1] + steps + 1, w)
     out = lab_img[r0:r1, c0:c1]  # a view: writes go to lab_img
     inv = invalid[r0:r1, c0:c1]
+    if not inv.any():  # no pixel without depth near the masks: the growth has none to take
+        return
     pad = 4  # neighbours and the two pixels behind them stay inside the padded crop
     lab = np.pad(np.where(~inv & (out == 0), -1, out), pad).ravel()  # -1: no mask, valid
     col = np.pad(rgb[r0:r1, c0:c1, :3].astype(np.float32), ((pad, pad), (pad, pad), (0, 0)))

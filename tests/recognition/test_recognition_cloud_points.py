@@ -32,3 +32,26 @@ def test_valid_camera_points_bit_for_bit(five_object_frame, skew, box):
 def test_valid_camera_points_of_an_empty_frame():
     flat, pts, inside = valid_camera_points(np.full((4, 5), np.nan, np.float32), np.eye(3))
     assert flat.shape == (0,) and pts.shape == (0, 3) and inside.shape == (0,)
+
+
+def test_mask_fill_invalid_is_a_no_op_without_invalid_depth(five_object_frame, synth_params):
+    """Step 6 of mask completion skips frames whose masks have no pixel without depth
+    nearby; the masks are those without the step, and a dropout makes it act again."""
+    import dataclasses
+
+    from recognition.segmentation import segment
+
+    f = five_object_frame
+    assert np.all(f.depth > 0)
+    on = segment(f.rgb, f.depth, f.K, synth_params, seed=0)
+    off = segment(f.rgb, f.depth, f.K, dataclasses.replace(synth_params,
+                                                           mask_fill_invalid=False), seed=0)
+    assert len(on.objects) == len(off.objects) == 5
+    for a, b in zip(on.objects, off.objects, strict=True):
+        assert np.array_equal(a.mask, b.mask)
+    depth = f.depth.copy()
+    rows, cols = np.nonzero(on.objects[0].mask)
+    depth[rows[::7], cols[::7]] = 0.0  # holes inside the largest object
+    holed = segment(f.rgb, depth, f.K, synth_params, seed=0)
+    union = np.any([o.mask for o in holed.objects], axis=0)
+    assert union[rows[::7], cols[::7]].mean() > 0.9  # the holes were filled
