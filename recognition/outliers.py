@@ -2,8 +2,10 @@
 
 Written here rather than called from open3d because open3d's ``remove_statistical_outlier``
 spends about 5.7 us a point on a table-top object cloud (a kd-tree query per point for 76
-neighbours); an exact k-nearest-neighbour search over the cells of a uniform grid, compiled
-with numba, does the same work several times faster (``ycbgap bench recognition``).
+neighbours, 27 ms a pass on the bench's 4.8k points); an exact k-nearest-neighbour search
+over the cells of a uniform grid, compiled with numba, takes about half that, and the
+paper's two passes share one search (denoise 55 -> 31 ms cpu in ``ycbgap bench
+recognition``, 2026-12-15). With 8 neighbours (the fast mode) it is as fast as open3d.
 
 `sor_keep` follows open3d's filter (0.20, ``PointCloud::RemoveStatisticalOutliers``)
 step by step, so the kept set is the same point for point (tested against it):
