@@ -17,6 +17,9 @@ Choices where the paper is silent (each a parameter of `SegmentationParams`):
 - after levelling the table sits at y = 0 (a translation; heights are then above the table).
 - the histogram peak is searched over all bins (the code: lowest 100 bins, ``peak_search_bins``)
   and every point below peak + offset is removed.
+- the statistical filter (lines 10-11) is open3d's ``remove_statistical_outlier``, computed
+  by `recognition.outliers` on a compiled grid neighbour search with one search for both
+  passes (the same kept set, tested; ``denoise_backend="open3d"`` calls open3d itself).
 - clusters are kept when they have at least ``min_points`` points (100); ``keep_rule =
   "authors"`` applies the code's rule instead (floor(log10 points) > floor(log10 cells) and
   at least 500 points).
@@ -39,11 +42,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cloud import camera_points, check_intrinsics, check_rgb, depth_to_metres, to_level
+from .cloud import check_intrinsics, check_rgb, depth_to_metres, to_level, valid_camera_points
 from .completion import ObjectMasks, complete_masks
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .grid import Clusters, cell_labels, cluster
 from .masks import Pixels, footprint_masks
+from .outliers import sor_keep, sor_passes
 from .segmentation_params import YCB_CROP, SegmentationParams
 from .table import find_table, plane_threshold, table_extent
 from .touching import split_masks
@@ -152,9 +156,7 @@ def segment(
         t[name] = (now - clock) * 1e3
         clock = now
 
-    valid = np.flatnonzero(np.isfinite(depth_m.ravel()))  # line 2
-    cam_all = camera_points(depth_m, K, valid)
-    inside_all = _in_box(cam_all, p)
+    valid, cam_all, inside_all = valid_camera_points(depth_m, K, *_box(p))  # line 2
     n_keep = int(round(p.alpha * len(valid)))  # line 3
     pick = _random_subset(len(valid), n_keep, rng)
     lap("cloud")
@@ -201,7 +203,12 @@ def segment(
     lap("table")
     G, flat = F[keep], flat[keep]
     G_all, flat_all = G, flat
-    for _ in range(p.denoise_passes):  # lines 10-11
+    done = 0
+    if p.denoise_backend == "grid" and len(G) > p.denoise_neighbours:  # one search
+        ok, done = sor_passes(G, int(p.denoise_neighbours), p.denoise_std_ratio,
+                              p.denoise_passes)
+        G, flat = G[ok], flat[ok]
+    for _ in range(p.denoise_passes - done):  # lines 10-11
         ok = denoise(G, p.denoise_neighbours, p.denoise_std_ratio, p.denoise_backend)
         G, flat = G[ok], flat[ok]
     lap("denoise")
@@ -244,7 +251,7 @@ def _table_noise(y: np.ndarray, peak: float, p: SegmentationParams, n: int = 20_
     return float(1.4826 * np.median(np.abs(ys - np.median(ys))))
 
 
-def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str = "open3d"):
+def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str = "grid"):
     """Boolean mask of the inliers of a statistical outlier filter (paper, Sec. III-A).
 
     A point is an outlier when the mean distance to its ``neighbours`` nearest neighbours is
@@ -252,14 +259,18 @@ def denoise(points: np.ndarray, neighbours: int, std_ratio: float, backend: str 
     ``pcdenoise``) above the mean of that over all points. With fewer than 2 points nothing
     is removed.
 
-    backend : "open3d" (``remove_statistical_outlier``, whose neighbour lists include the
-        point itself: asking it for ``neighbours + 1`` scales every mean distance by the same
-        factor, so the kept set is the same) or "scipy" (``cKDTree``).
+    backend : "grid" (`recognition.outliers.sor_keep`: open3d's filter on a compiled grid
+        search, the same kept set, faster), "open3d" (``remove_statistical_outlier``, whose
+        neighbour lists include the point itself: asking it for ``neighbours + 1`` scales
+        every mean distance by the same factor, so the kept set is the same) or "scipy"
+        (``cKDTree``).
     """
     n = len(points)
     if n < 2:
         return np.ones(n, dtype=bool)
     k = min(int(neighbours), n - 1)
+    if backend == "grid" and k == int(neighbours):
+        return sor_keep(points, k, std_ratio)
     if backend == "open3d" and k == int(neighbours):
         import open3d as o3d
 
@@ -289,11 +300,20 @@ def _random_subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
     return np.flatnonzero(keys <= kth)[:k]
 
 
-def _in_box(pts, p: SegmentationParams) -> np.ndarray:
+def _box(p: SegmentationParams):
+    """(lo, hi) corners of the work-space box b, camera frame, metres; (None, None): none."""
     if p.box_centre is None:
-        return np.ones(len(pts), dtype=bool)
+        return None, None
     lo = np.asarray(p.box_centre) - 0.5 * np.asarray(p.box_size)
     hi = np.asarray(p.box_centre) + 0.5 * np.asarray(p.box_size)
+    return lo, hi
+
+
+def _in_box(pts, p: SegmentationParams) -> np.ndarray:
+    """The numpy reference of the box test of `valid_camera_points` (tests)."""
+    if p.box_centre is None:
+        return np.ones(len(pts), dtype=bool)
+    lo, hi = _box(p)
     ok = (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2])
     for i in (0, 1):
         c = pts[:, i]
