@@ -396,7 +396,10 @@ def ycb_rig() -> SensorConfig:
         geometry=_stages("native_resolution", ("registration_error", _REGISTRATION_ERROR)),
         depth_stages=_stages(
             "ir_shadow", ("lateral_jitter", {"sigma_px": 0.25}), ("axial_noise", {"scale": 0.5}),
-            ("range_dropout", {"min_m": 0.35, "max_m": 3.5}), "grazing_dropout", "dark_dropout",
+            ("range_dropout", {"min_m": 0.35, "max_m": 3.5}), "grazing_dropout",
+            # the Carmine is a PrimeSense camera: the same dark-surface thresholds as the
+            # Kinect v1 and Xtion (see _DARK_DROPOUT)
+            ("dark_dropout", dict(_DARK_DROPOUT)),
             "specular_dropout", "disparity_quantisation", "dot_pattern_filter"),
         # Colour constants are assumptions: a DSLR's large pixels (full well about 20 000 e-,
         # read noise about 3 e- at base ISO), mild vignetting, high-quality JPEG (the YCB images
