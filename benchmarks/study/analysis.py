@@ -7,7 +7,7 @@ import numpy as np
 from . import attribution, decomposition
 from .config import FEATURE_SETS, StudyConfig
 from .evaluate import Outcome, Samples, confusion, paired_change, recovered_interval, scenario1, scenario2
-from .run import class_counts, test_fixes, train_fixes
+from .run import ccm_suffix, class_counts, per_seed, test_fixes, train_fixes
 from .stats import cluster_split, paired_ratio, recovery
 
 #: The paper's Table I, network row (percent).
@@ -134,6 +134,8 @@ def analyse(config: StudyConfig, results: dict[str, list[dict]], progress=None) 
                                                   for r in results[f"scenario2/{main_sensor}/0"]))},
     }
     out["detectable"] = detectable(out)
+    if out["fix_selection"] is not None:
+        out["fix_selection"]["split_seed"] = [config.seed, SPLIT_KEY]
     return out
 
 
@@ -173,16 +175,17 @@ def detectable(out: dict) -> dict:
 
 
 def effects_section(config: StudyConfig, results, train: Samples, net: str, rng) -> dict:
-    """Accuracy of the main classifier, per feature set, on the effects phase's scenes under
-    the lab's light: the rig (``none``), each effect alone over the rig, the Kinect (``all``)
+    """Accuracy of the main classifier, per feature set, on the effects phase's scenes (every
+    seed's own drops, each tested by that seed's network, pooled) under the lab's light: the
+    rig (``none``), each effect alone over the rig, the Kinect (``all``)
     and the Kinect with each effect left out; costs are paired differences on the same
     scenes, resampled by scene."""
     seeds = [config.seed + s for s in range(config.seeds)]
     acc, outcomes = {}, {}
     for phase in (p for p in results if p.startswith("effects/")):
         name = phase.split("/", 1)[1]
-        test = samples(results[phase])
-        o = {fs: scenario2(net, train, test, fs, seeds) for fs in FEATURE_SETS}
+        tests = [samples(r) for r in per_seed(results[phase], config)]  # each seed on its own drops
+        o = {fs: scenario2(net, train, tests, fs, seeds) for fs in FEATURE_SETS}
         acc[name] = {fs: _summ(o[fs], rng, config) for fs in FEATURE_SETS}
         outcomes[name] = o["shape+visual"]
     base = acc["none"]["shape+visual"]["accuracy"]
@@ -231,7 +234,7 @@ def fixes_section(config: StudyConfig, results, net: str, rng, rig_lab: Outcome 
     sensor = config.s2_sensors[0]
     seeds = [config.seed + s for s in range(config.seeds)]
     train_cols = {f: i for i, f in enumerate(train_fixes(config))}
-    test_cols = {f: i for i, f in enumerate(test_fixes(config, sensor))}
+    test_cols = {f: i for i, f in enumerate(test_fixes(config, sensor, 0))}  # every seed: this order
     rows = {}
     for fix in config.fixes:
         if fix == "augmentation":
@@ -239,7 +242,7 @@ def fixes_section(config: StudyConfig, results, net: str, rng, rig_lab: Outcome 
             test_col = test_cols["none"]
         else:
             train = trainable(samples(results["scenario1"], train_cols.get(fix, train_cols["none"])))[0]
-            test_col = test_cols[f"{fix}@{sensor}" if fix.startswith("ccm_") else fix]
+            test_col = test_cols[f"{fix}@{ccm_suffix(sensor, 0)}" if fix.startswith("ccm_") else fix]
         tests = [samples(results[f"scenario2/{sensor}/{s}"], test_col) for s in range(config.seeds)]
         o1 = scenario1(net, train, "shape+visual", seeds)
         o2 = scenario2(net, train, tests, "shape+visual", seeds)
@@ -254,7 +257,18 @@ def fixes_section(config: StudyConfig, results, net: str, rng, rig_lab: Outcome 
                     "change": paired_change(base["o2"], r["o2"], rng, config.bootstrap)}
         if rig_lab is not None:
             out[fix]["sensor_recovered"] = sensor_recovery(base["o2"], r["o2"], rig_lab, rng, config.bootstrap)
-    return out, fix_selection(rows, s1_base, rng, config.bootstrap)
+    return out, fix_selection(rows, s1_base, rng, config.bootstrap, split_rng(config))
+
+
+#: Key of the validation/test split's random stream under the master seed (its own stream:
+#: the split does not move when the bootstrap draws more or fewer resamples).
+SPLIT_KEY = 11
+
+
+def split_rng(config: StudyConfig) -> np.random.Generator:
+    """The random stream of the fix selection's validation/test split: the master seed and
+    :data:`SPLIT_KEY`, apart from the bootstrap's stream."""
+    return np.random.default_rng([config.seed, SPLIT_KEY])
 
 
 def sensor_recovery(base: Outcome, fixed: Outcome, rig: Outcome, rng, resamples: int) -> dict:
@@ -268,13 +282,15 @@ def sensor_recovery(base: Outcome, fixed: Outcome, rig: Outcome, rng, resamples:
     return {"share": i.estimate, "ci95": [i.low, i.high], "unit": i.unit, "sensor_part": float(r.mean() - b.mean())}
 
 
-def fix_selection(rows: dict, s1_accuracy: float, rng, resamples: int) -> dict | None:
+def fix_selection(rows: dict, s1_accuracy: float, rng, resamples: int,
+                  split: np.random.Generator | None = None) -> dict | None:
     """The best fix chosen on validation scenes (half of each object's scenario-2 scenes,
-    drawn at random) and reported on the other half, the test scenes; None with fewer than
-    two scenes or no fix but the baseline."""
+    drawn at random from ``split``, the split's own stream; default ``rng``) and reported on
+    the other half, the test scenes, with intervals from ``rng``; None with fewer than two
+    scenes or no fix but the baseline."""
     base = rows["none"]["o2"]
     clusters, truth = base.clusters(), np.array(base.y_true)
-    validation = cluster_split(clusters, truth, rng)
+    validation = cluster_split(clusters, truth, rng if split is None else split)
     candidates = [f for f in rows if f != "none"]
     if not candidates or validation.all() or not validation.any():
         return None
@@ -285,6 +301,7 @@ def fix_selection(rows: dict, s1_accuracy: float, rng, resamples: int) -> dict |
     r = recovery(b, f, clusters[test], s1_accuracy, rng=rng, resamples=resamples, unit=base.unit)
     return {"best": best, "chosen_on": "validation scenes", "validation_accuracy": score[best],
             "validation_scenes": int(len(np.unique(clusters[validation]))),
+            "validation_scene_ids": sorted(np.unique(clusters[validation]).tolist()),
             "test_scenes": int(len(np.unique(clusters[test]))),
             "test_accuracy_none": float(b.mean()), "test_accuracy": float(f.mean()),
             "test_recovered": {"share": r.estimate, "ci95": [r.low, r.high], "unit": r.unit}}

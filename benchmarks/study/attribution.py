@@ -88,7 +88,7 @@ def jobs(config: StudyConfig, groups: dict[str, tuple[str, ...]] | None = None) 
     the lab's light); ``groups`` default: those of the config (:func:`groups_for`; nothing
     for ``attribution: none``)."""
     from .frames import Job
-    from .run import derived_seed
+    from .run import effect_scenes
 
     groups = groups_for(config) if groups is None else groups
     if groups is None:
@@ -96,10 +96,8 @@ def jobs(config: StudyConfig, groups: dict[str, tuple[str, ...]] | None = None) 
     missing = sorted({e for g in groups.values() for e in g} - set(config.effects))
     if missing:
         raise ValueError(f"groups name effects the study does not switch: {missing}")
-    objects = config.objects[:config.effect_objects]
-    return {f"shapley/{name}": [Job("table", (k,), derived_seed(config, 2, 0, i), hybrid_sensor(effects),
-                                    IN_SITU_LIGHTING, config.effect_views)
-                                for i, k in enumerate(objects)]
+    return {f"shapley/{name}": [Job("table", (k,), seed, hybrid_sensor(effects), IN_SITU_LIGHTING, views)
+                                for k, seed, views in effect_scenes(config)]
             for name, effects in settings(groups, config.effects).items()}
 
 
@@ -109,6 +107,7 @@ def section(config: StudyConfig, results: dict, train, net: str, rng: np.random.
     or None when the study did not plan them."""
     from .analysis import samples
     from .evaluate import scenario2
+    from .run import per_seed
 
     groups = groups_for(config) if groups is None else groups
     if groups is None or not any(p.startswith("shapley/") for p in results):
@@ -121,7 +120,8 @@ def section(config: StudyConfig, results: dict, train, net: str, rng: np.random.
         phase = f"shapley/{coalition_name(tuple(g for g in groups if g in coalition))}"
         if phase not in results:
             raise ValueError(f"the Shapley game needs phase {phase!r}, which the study did not run")
-        o = scenario2(net, train, samples(results[phase]), "shape+visual", seeds)
+        tests = [samples(r) for r in per_seed(results[phase], config)]  # each seed on its own drops
+        o = scenario2(net, train, tests, "shape+visual", seeds)
         outcomes[phase] = o
         return 1.0 - o.correct()
 

@@ -62,7 +62,9 @@ class StudyConfig:
     s2_views : int
         Kinect views per object in scenario 2 (the paper: 10).
     effect_views : int
-        Views per object for each setting of the gap analysis.
+        Views per object for each setting of the gap analysis, shared out over the seeds'
+        drops (each seed's scenario-2 scene of the object gets ``ceil(effect_views / seeds)``
+        views: the full preset's 5 over 3 seeds are 3 drops x 2 views).
     effect_objects : int or None
         How many of the objects (the first ones) the gap analysis uses, 2 to the number of
         objects; None: all of them.

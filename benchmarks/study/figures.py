@@ -205,6 +205,36 @@ def sensors_chart(frames: dict, path: Path) -> str:
     return _save(fig, path)
 
 
+def calibration_chart(frames: dict, path: Path) -> str:
+    """The in-scene calibration frames of the first seed: per Kinect its frame, the rig's view
+    of the same scene, and the Kinect's chart enlarged, the eroded patch pixels that were
+    averaged outlined in white."""
+    first = {sensor: pair for (sensor, seed), pair in frames.items() if seed == 0}
+    fig, axes = plt.subplots(len(first), 3, figsize=(12, 3.3 * len(first)), squeeze=False,
+                             gridspec_kw={"width_ratios": [4, 4, 3]})
+    for r, (sensor, pair) in enumerate(first.items()):
+        views = [(sensor, "lab light", pair[0]), ("ycb_rig", "studio light", pair[1])]
+        for c, (who, light, view) in enumerate(views):
+            pixels = np.asarray(view["pixels"])
+            _show_chart(axes[r, c], view, f"{who} ({light}), chart in the scene\n"
+                        f"{int((pixels > 0).sum())} of 24 patches seen, {pixels.min()}-{pixels.max()} px each")
+        index = np.asarray(pair[0]["index"])
+        rows, cols = np.nonzero(index >= 0)
+        pad = max(4, (rows.max() - rows.min()) // 6) if len(rows) else 0
+        _show_chart(axes[r, 2], pair[0], f"{sensor}: the chart enlarged")
+        if len(rows):
+            axes[r, 2].set_xlim(cols.min() - pad, cols.max() + pad)
+            axes[r, 2].set_ylim(rows.max() + pad, rows.min() - pad)
+    return _save(fig, path)
+
+
+def _show_chart(ax, view: dict, title: str) -> None:
+    ax.imshow(view["rgb"])
+    ax.contour(np.asarray(view["index"]) >= 0, levels=[0.5], colors="white", linewidths=0.6)
+    ax.set_title(title, fontsize=8)
+    ax.set_axis_off()
+
+
 def tornado_chart(document: dict, path: Path) -> str:
     """Per swept key, the span of the headline gap over its values and the baseline (a bar,
     widest on top; a dot and a label per value), and beside it the same for the sensor part

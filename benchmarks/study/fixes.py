@@ -2,8 +2,9 @@
 ColorChecker calibration and training-time augmentation, chosen by name.
 
 Every fix is a scikit-learn transformer over images: ``fit`` learns what it needs from
-training data only (the calibration matrix from the two sensors' views of a virtual
-ColorChecker; nothing for the per-image methods), ``transform`` maps one (H, W, 3) image to a
+training data only (the calibration matrix from the two sensors' views of a ColorChecker
+standing in the scene, :mod:`benchmarks.study.calibration`; the augmentation's span from the
+shift measured on it; nothing for the per-image methods), ``transform`` maps one (H, W, 3) image to a
 normalised (H, W, 3) float image, 0-255. ``colour_space`` names the space the visual features
 are then computed in, and ``drop_lightness`` marks fixes that ignore L* (CIELAB a*b*).
 
@@ -18,7 +19,9 @@ chromaticity left out); CIELAB a*b* (k-means on a*b* alone: the "lab_ab" colour 
 3x3 least-squares matrix; Finlayson, Mackiewicz, Hurlbert 2015: root-polynomial, degree 2
 for ``ccm_finlayson``, 3 for ``ccm_finlayson3``), fitted and applied in linear RGB: the
 8-bit values are decoded with the sRGB transfer function first (an assumption: the study's
-sensors encode with it) and encoded again after the correction.
+sensors encode with it) and encoded again after the correction. Augmentation multiplies
+training colours, in linear RGB, by log-normal brightness and per-channel gains whose 95% span
+covers the measured shift (:func:`benchmarks.study.calibration.augmentation_span`).
 """
 
 from __future__ import annotations
@@ -71,20 +74,34 @@ class ColourFix(TransformerMixin, BaseEstimator):
         self.sigma = sigma
         self.encoding = encoding
 
-    def fit(self, X=None, y=None, chart_source=None, chart_target=None):
-        """Check the parameters; calibration fixes also fit their matrix.
+    def fit(self, X=None, y=None, chart_source=None, chart_target=None, shifts=None):
+        """Check the parameters; calibration fixes also fit their matrix, the augmentation
+        its span.
 
         Parameters
         ----------
-        chart_source, chart_target : (24, 3) float, 0-1, optional
-            ColorChecker patch colours as the test sensor and the training sensor output
-            them, encoded (calibration fixes only; decoded with ``encoding`` here).
+        chart_source, chart_target : (N, 3) float, 0-1, optional
+            ColorChecker patch colours (the 24 patches, or those seen in both views) as the
+            test sensor and the training sensor output them, encoded (calibration fixes only;
+            decoded with ``encoding`` here).
+        shifts : list of dict, optional
+            Measured shifts between the sensors
+            (:func:`benchmarks.study.calibration.channel_shift`), which the augmentation's
+            span must cover (:func:`benchmarks.study.calibration.augmentation_span`);
+            augmentation only, required for it.
         """
         if self.method not in FIXES:
             raise ValueError(f"method must be one of {list(FIXES)}, got {self.method!r}")
         if not self.p > 0 or not self.sigma > 0:
             raise ValueError(f"p and sigma must be positive, got p={self.p}, sigma={self.sigma}")
         self.matrix_ = None
+        self.span_ = None
+        if self.method == "augmentation":
+            if not shifts:
+                raise ValueError("augmentation needs the measured shifts (shifts=[...]) to fit its span")
+            from .calibration import augmentation_span
+
+            self.span_ = augmentation_span(list(shifts))
         if self.method.startswith("ccm_"):
             if chart_source is None or chart_target is None:
                 raise ValueError(f"{self.method} needs chart_source and chart_target to fit")
@@ -243,10 +260,15 @@ def _fit_ccm(source: np.ndarray, target: np.ndarray, name: str) -> np.ndarray:
     root-polynomial fits."""
     import colour
 
-    for arg, chart in (("chart_source", source), ("chart_target", target)):
-        if chart.shape != (24, 3):
-            raise ValueError(f"{arg} must be the (24, 3) ColorChecker patches, got {chart.shape}")
     method, options = CCM_METHODS[name]
+    terms = {1: 3, 2: 6, 3: 13}[options.get("degree", 1)]  # root-polynomial expansion (Finlayson 2015)
+    for arg, chart in (("chart_source", source), ("chart_target", target)):
+        if chart.ndim != 2 or chart.shape[1] != 3 or not terms <= len(chart) <= 24:
+            raise ValueError(f"{arg} must be ({terms} to 24, 3) ColorChecker patches for {name}, "
+                             f"got {chart.shape}")
+    if source.shape != target.shape:
+        raise ValueError(f"chart_source and chart_target must hold the same patches, got {source.shape} "
+                         f"and {target.shape}")
     return colour.characterisation.matrix_colour_correction(source, target, method=method, **options)
 
 
@@ -255,12 +277,20 @@ _METHODS = {"grey_world": _grey_world, "white_patch_max": _white_max, "white_pat
             "hist_eq": _hist_eq, "ccm_cheung": _ccm, "ccm_finlayson": _ccm, "ccm_finlayson3": _ccm}
 
 
-def augment_colours(colours: np.ndarray, rng: np.random.Generator, copies: int = 4,
-                    gain_sigma: float = 0.15, brightness_sigma: float = 0.2) -> list[np.ndarray]:
-    """Training-time colour augmentation: ``copies`` versions of one object's colours (N, 3)
-    with random per-channel gains and brightness (log-normal), clipped to 0-255."""
+def augment_colours(colours: np.ndarray, rng: np.random.Generator, copies: int, gain_sigma: float,
+                    brightness_sigma: float) -> list[np.ndarray]:
+    """Training-time colour augmentation: ``copies`` versions of one object's colours (N, 3),
+    sRGB-encoded 0-255, each with random per-channel gains and a brightness gain, log-normal
+    with standard deviations ``gain_sigma`` and ``brightness_sigma`` (natural log), applied in
+    linear RGB (as exposure and white balance act), clipped to the full well and encoded again.
+    The study fits both from the measured shift (:class:`ColourFix` ``augmentation``)."""
+    import colour
+
+    if not (gain_sigma >= 0 and brightness_sigma >= 0):
+        raise ValueError(f"gain_sigma and brightness_sigma must be >= 0, got {gain_sigma}, {brightness_sigma}")
+    linear = colour.cctf_decoding(np.clip(np.asarray(colours, dtype=float), 0, 255) / 255.0, "sRGB")
     out = []
     for _ in range(copies):
         gains = np.exp(rng.normal(0.0, gain_sigma, size=3) + rng.normal(0.0, brightness_sigma))
-        out.append(np.clip(np.asarray(colours, dtype=float) * gains, 0.0, 255.0))
+        out.append(colour.cctf_encoding(np.clip(linear * gains, 0.0, 1.0), "sRGB") * 255.0)
     return out

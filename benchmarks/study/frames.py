@@ -80,7 +80,8 @@ class Job:
     fixes : tuple of str
         Colour fixes whose visual features are extracted.
     augment : bool
-        Also extract colour-augmented copies (training data).
+        Also extract colour-augmented copies (training data), with the span of the fitted
+        ``augmentation`` fix.
     background : str
         ``"room"`` or ``"void"`` around the table (sim.scene.SceneSpec.with_background).
     table : TableSpec or None
@@ -105,7 +106,7 @@ class Job:
 
 def job_digest(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> str:
     """Hash of everything that determines a job's result."""
-    used = {name: _fix_state(fixes[name]) for name in job.fixes}
+    used = {name: _fix_state(fixes[name]) for name in job.fixes + (("augmentation",) if job.augment else ())}
     described = {k: v for k, v in to_dict(job).items()
                  if not (k in ("table", "tripod_distance_m") and v is None)}  # earlier entries stay valid
     payload = {"version": CACHE_VERSION, "job": described, "root": _root_state(root, job.keys),
@@ -117,7 +118,10 @@ def job_digest(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> str:
 
 def _fix_state(fix: ColourFix) -> dict:
     matrix = None if fix.matrix_ is None else np.round(np.asarray(fix.matrix_), 10).tolist()
-    return {**fix.get_params(), "matrix": matrix}
+    state = {**fix.get_params(), "matrix": matrix}
+    if getattr(fix, "span_", None) is not None:  # the augmentation's fitted span
+        state["span"] = {k: fix.span_[k] for k in ("gain_sigma", "brightness_sigma")}
+    return state
 
 
 def _root_state(root: str | None, keys: tuple[str, ...]) -> dict:
@@ -302,7 +306,9 @@ def _extract(job: Job, frame, fixes: dict[str, ColourFix], seed: int) -> dict:
             visual[0::3] = 0.0  # CIELAB a*b* only: L* of every colour zeroed
         record["visual"][f] = visual
     if job.augment:
-        for c, copy in enumerate(augment_colours(colours, rng, AUGMENT_COPIES)):
+        span = fixes["augmentation"].span_
+        for c, copy in enumerate(augment_colours(colours, rng, AUGMENT_COPIES, span["gain_sigma"],
+                                                 span["brightness_sigma"])):
             record["augmented"][c] = colour_features(copy, seed=seed)
     return record
 

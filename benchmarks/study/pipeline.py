@@ -110,12 +110,15 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
     def lap(name: str) -> None:
         timings[name] = round(time.perf_counter() - start - sum(timings.values()), 1)
 
-    the_plan = plan(config)
+    the_plan = plan(config, root)
     lap("plan_s")
+    _ = the_plan.fixes  # the in-scene calibration frames, rendered (or read) before every other job
+    lap("calibration_s")
     results = execute(the_plan, root, config.workers, _bar if progress else None)
     lap("render_and_features_s")
     analysis = analyse(config, results, (lambda d, n: _bar(d, n, "fit")) if progress else None)
     lap("classifiers_s")
+    analysis["calibration"] = the_plan.calibration_record()
     figures = {
         "table1": fig.table_one_chart(analysis, out / "table1.png"),
         "confusion_s1": fig.confusion_chart(analysis, "scenario1", out / "confusion_scenario1.png"),
@@ -123,6 +126,7 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
         "waterfall": fig.waterfall_chart(analysis, out / "gap_waterfall.png"),
         "fixes": fig.fixes_chart(analysis, out / "fixes.png"),
         "sensors": fig.sensors_chart(sample_frames(config, root), out / "sensors.png"),
+        "calibration": fig.calibration_chart(the_plan.calibration.frames, out / "calibration.png"),
     }
     if (chart := fig.shapley_chart(analysis, out / "shapley.png")) is not None:
         figures["shapley"] = chart

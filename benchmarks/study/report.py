@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 from .config import FEATURE_SETS
 from .effects import GEOMETRY_EFFECTS
@@ -253,6 +254,71 @@ def shapley_md(shapley: dict | None) -> list[str]:
     return lines
 
 
+def _gain(log_value: float) -> str:
+    return f"x{math.exp(log_value):.2f}"
+
+
+def calibration_md(results: dict, figures: dict) -> list[str]:
+    """Where the calibration chart stood and what it measured: per Kinect and seed the chart in
+    the scene, its patches' pixels, the shift to the rig's view; the augmentation's span beside
+    the largest shift; the linearity of the simulated camera responses (Mallett 2019)."""
+    cal = results.get("calibration")
+    if not cal:
+        return []
+    place = cal["placement"]
+    lines = ["", f"**The chart is in the scene.** The ColorChecker calibration (`ccm_*` rows) is fitted on a "
+             f"24-patch chart {place['where']}. It leans back {place['lean_deg']:.0f} degrees, facing the "
+             "camera, and is seen through the full sensor chain (automatic exposure and white balance meter the "
+             f"frame with the chart in it); the objects' own scenario-2 frames are rendered "
+             f"{place.get('objects_frames', 'without the chart')}. The rig sees the same scene from the same pose "
+             f"under the {place['target_lighting']} light. Each patch's pixels come from the render (where the "
+             f"pixel's ray meets the chart's plane at the rendered depth), eroded by {place['patch_margin_px']} px "
+             f"and averaged in linear RGB; patches with fewer than {place['min_patch_px']} px in either view are "
+             "left out of the fit.", "",
+             "| sensor / seed | chart centre (m) | camera distance (m) | patches used | "
+             "pixels per patch (min-max; rig) | shift to the rig: brightness, R G B chroma "
+             "| 3x3 fit residual after the chains |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name, f in cal["frames"].items():
+        px, rig = f["patch_pixels"], f["rig_patch_pixels"]
+        sh = f["shift"]
+        centre = ", ".join(f"{v:.3f}" for v in f["chart_centre_m"])
+        lines.append(f"| {name} | {centre} | {f['camera_distance_m']:.2f} | {f['patches_used']} of 24 | "
+                     f"{min(px)}-{max(px)}; {min(rig)}-{max(rig)} | "
+                     f"{_gain(sh['brightness'])}, {' '.join(_gain(v) for v in sh['chroma'])} | "
+                     f"{pct(f['fit_residual_after_chain'])}% |")
+    span = cal.get("augmentation_span")
+    if span:
+        z = span["z95"]
+        b, c = span["brightness_sigma"], span["gain_sigma"]
+        inside = z * b >= span["covers"]["brightness"] and z * c >= span["covers"]["chroma"]
+        lines += ["", f"Augmentation (`augmentation` row) spans the measured shift: brightness and per-channel gains "
+                  f"log-normal in linear RGB with standard deviations {b:.2f} and {c:.2f}, so 95% of its copies lie "
+                  f"within brightness {_gain(-z * b)} to {_gain(z * b)} and channel gains {_gain(-z * c)} to "
+                  f"{_gain(z * c)}; the largest measured shift (Kinect against rig on the in-scene chart's neutral "
+                  f"patches, every sensor and seed) is brightness x{span['covers']['brightness_gain']:.2f} and a "
+                  f"channel x{span['covers']['chroma_gain']:.2f} over the brightness: "
+                  + ("inside the span" if inside else "**outside the span**")
+                  + f" (the span was set so that {span['margin']:.2f} x the shift reaches its 95% edge)."]
+    lin = cal.get("spectral_linearity")
+    if lin:
+        parts = "; ".join(f"`{s}` ({v['source']['illuminant']}, {v['source']['camera']}) against the rig "
+                          f"({v['target']['illuminant']}, {v['target']['camera']}): {v['in_scene']:.1e}, against "
+                          f"{100 * v['measured_reflectances']:.1f}% with the chart's measured spectra"
+                          for s, v in lin.items())
+        lines += ["", "The spectral recovery (Mallett and Yuksel 2019) makes every simulated camera response "
+                  "linear in RGB: a surface's spectrum is a linear combination of three basis spectra weighted by its "
+                  "linear sRGB, so a change of illuminant or of camera sensitivities is an exact 3x3 map, which a "
+                  "linear-space matrix undoes completely. Measured before the non-linear stages (the relative "
+                  f"residual of the best 3x3 fit between the two sensors' raw responses to the 24 patches): {parts}. "
+                  "Real surfaces are not so kind (metamerism), so the illuminant and sensitivity effects here are "
+                  "idealised; the calibration's residual after the chains holds the non-linear stages (clipping, tone "
+                  "curve), noise and the lab light's uneven shading over the chart."]
+    if "calibration" in figures:
+        lines += ["", f"![calibration frames]({figures['calibration']})"]
+    return lines
+
+
 def _sensor_share(results: dict, fix: str) -> str:
     """", and it recovers x% [lo, hi] of the sensor part alone" when the decomposition ran."""
     r = results["fixes"].get(fix, {}).get("sensor_recovered")
@@ -310,8 +376,8 @@ def write_report(results: dict, figures: dict[str, str], config: dict, meta: dic
     lines += [f"![Table I]({figures['table1']})", "", "## 2. Confusion matrices", "",
               f"![scenario 1]({figures['confusion_s1']}) ![scenario 2]({figures['confusion_s2']})", "",
               "## 3. Where the sensor part comes from", "",
-              f"On the Kinect's own scenes and light (the first seed's scenario-2 drops under the lab's "
-              f"light): the rig reaches {pct(results['effects']['baseline'])}%"
+              f"On the Kinect's own scenes and light (every seed's scenario-2 drops under the lab's "
+              f"light, each seen by that seed's network): the rig reaches {pct(results['effects']['baseline'])}%"
               + (f", the Kinect {pct(results['effects']['kinect'])}%" if "kinect" in results["effects"] else "")
               + ". Each effect is switched on alone over the rig, and off alone from the Kinect "
               "(leave one out: the points the Kinect gains without it).", "",
@@ -341,6 +407,7 @@ def write_report(results: dict, figures: dict[str, str], config: dict, meta: dic
                      f"{pct(c['difference'])} [{pct(c['ci95'][0])}, {pct(c['ci95'][1])}] | "
                      f"{pct(g['share'])} [{pct(g['ci95'][0])}, {pct(g['ci95'][1])}] | "
                      f"{pct(sr['share'])} [{pct(sr['ci95'][0])}, {pct(sr['ci95'][1])}] |")
+    lines += calibration_md(results, figures)
     lines += ["", f"![fixes]({figures['fixes']})", "", "## 5. Segmentation on multi-object scenes", "",
               "| sensor | frames | objects | mean IoU | merged | split | missed | spurious |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -2,8 +2,9 @@
 
 Phases: scenario 1 (every object on the YCB turntable through the rig), scenario 2 (every
 object dropped on the lab table, seen from the tripod, through each Kinect, once per seed),
-effects (the first seed's scenario-2 scenes under the lab's light, through the rig with each
-Kinect effect switched on alone and through the Kinect with each switched off alone),
+effects (every seed's scenario-2 drops under the lab's light, ``effect_views`` views per
+object shared out over the seeds, through the rig with each Kinect effect switched on alone
+and through the Kinect with each switched off alone),
 Shapley settings (:mod:`benchmarks.study.attribution`), the decomposition's settings
 (:mod:`benchmarks.study.decomposition`) and multi-object scenes (segmentation quality per
 sensor). A job that two phases share runs once.
@@ -13,18 +14,16 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import json
 import logging
 import multiprocessing
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
 
 import numpy as np
 
-from render.colour.checker import checker_images, patch_means
-from render.colour.pipeline import simulate_colour
 from render.sensors import get_sensor
 from sim.facts import PAPER_CLASSES
 
@@ -37,12 +36,43 @@ log = logging.getLogger(__name__)
 TRAIN_FIXES = tuple(f for f in FIXES if not f.startswith("ccm_") and f != "augmentation")
 
 
-@dataclass(frozen=True)
 class Plan:
-    """Every job of a study run, by phase, and the fitted fixes they need."""
+    """Every job of a study run, by phase, and the fitted fixes they need.
 
-    jobs: dict[str, list[Job]]
-    fixes: dict[str, ColourFix]
+    The fixes are fitted on first use (:attr:`fixes`), from the in-scene calibration frames
+    (:attr:`calibration`, rendered then): a plan only looked at for its jobs renders nothing.
+    """
+
+    def __init__(self, jobs: dict[str, list[Job]], config: StudyConfig, root: str | None = None):
+        self.jobs, self.config, self.root = jobs, config, root
+
+    @functools.cached_property
+    def calibration(self):
+        """The calibration frames (:class:`benchmarks.study.calibration.Calibration`)."""
+        return calibrate(self.config, self.root)
+
+    @functools.cached_property
+    def fixes(self) -> dict[str, ColourFix]:
+        """Every fix of the config, fitted (:func:`fit_fixes`)."""
+        return fit_fixes(self.config, self.calibration)
+
+    def calibration_record(self) -> dict:
+        """The calibration section of results.json (:meth:`Calibration.summary`) with the
+        fitted matrices, the augmentation's span and the spectral linearity per sensor."""
+        from .calibration import spectral_linearity
+
+        fits = {key: {name.split("@")[0]: np.asarray(fix.matrix_).round(6).tolist()
+                      for name, fix in self.fixes.items() if name.endswith(f"@{ccm_suffix(*key)}")}
+                for key in self.calibration.frames}
+        record = self.calibration.summary(fits)
+        if "augmentation" in self.fixes:
+            record["augmentation_span"] = self.fixes["augmentation"].span_
+        rig = with_assumptions(self.config, calibration_job(self.config, "ycb_rig", 0)).sensor
+        record["spectral_linearity"] = {
+            sensor: spectral_linearity(with_assumptions(self.config, calibration_job(self.config, sensor, 0)).sensor,
+                                       rig)
+            for sensor in self.config.s2_sensors}
+        return record
 
 
 def derived_seed(config: StudyConfig, *keys: int) -> int:
@@ -51,24 +81,61 @@ def derived_seed(config: StudyConfig, *keys: int) -> int:
     return int(words[0] >> 1)
 
 
-def chart_colours(sensor_name, lighting_gain: float = 0.8) -> np.ndarray:
-    """(24, 3) ColorChecker patch colours (0-1) as ``sensor_name`` sees the virtual chart."""
-    reflectance, albedo = checker_images()
-    shading = np.full(albedo.shape[:2], lighting_gain, dtype=np.float32)
-    image = simulate_colour(albedo, shading, get_sensor(sensor_name), 0, "chart", reflectance=reflectance)
-    return patch_means(image.astype(np.float64) / 255.0)
+def calibration_job(config: StudyConfig, sensor: str, seed_index: int) -> Job:
+    """The calibration frame's job: the scenario-2 scene of the first object at seed
+    ``seed_index`` (its drop and its tripod's first view), through ``sensor`` (the rig under
+    :data:`benchmarks.study.calibration.TARGET_LIGHTING`, a Kinect under the lab's light),
+    before the config's assumptions (:func:`with_assumptions`)."""
+    from .calibration import TARGET_LIGHTING
+
+    light = TARGET_LIGHTING if sensor == "ycb_rig" else "lab"
+    return Job("table", (config.objects[0],), derived_seed(config, 2, seed_index, 0), get_sensor(sensor), light, 1,
+               fixes=(), background=config.background)
 
 
-def fit_fixes(config: StudyConfig) -> dict[str, ColourFix]:
-    """Every fix fitted on training-side data only: calibration matrices map each Kinect's
-    view of the chart onto the rig's (names ``ccm_cheung@kinect_v1`` and so on)."""
-    fixes = {name: ColourFix(name).fit() for name in config.fixes if not name.startswith("ccm_")}
-    fixes.setdefault("none", ColourFix("none").fit())
-    target = chart_colours("ycb_rig")
+def calibrate(config: StudyConfig, root: str | None):
+    """One calibration frame per scenario-2 sensor and seed, and the rig's view of each
+    (:mod:`benchmarks.study.calibration`), rendered here (a few frames) or read from the cache."""
+    from .calibration import Calibration, cached_calibration
+
+    frames = {}
     for sensor in config.s2_sensors:
-        source = chart_colours(sensor)
+        for s in range(config.seeds):
+            source, target = (with_assumptions(config, calibration_job(config, name, s))
+                              for name in (sensor, "ycb_rig"))
+            frames[(sensor, s)] = (cached_calibration(source, root), cached_calibration(target, root))
+    release_renderer()
+    return Calibration(frames)
+
+
+def ccm_suffix(sensor: str, seed_index: int) -> str:
+    """What follows ``@`` in the name of a calibration fitted for ``sensor`` at a seed."""
+    return f"{sensor}/{seed_index}"
+
+
+def fit_fixes(config: StudyConfig, calibration) -> dict[str, ColourFix]:
+    """Every fix fitted on calibration data only: calibration matrices map each Kinect's view
+    of the in-scene chart onto the rig's, per seed (names ``ccm_cheung@kinect_v1/0`` and so
+    on), in linear RGB, on the patches seen in both views; the augmentation's span covers the
+    shift measured on every calibration frame."""
+    from render.colour.pipeline import srgb_encode
+
+    from .calibration import channel_shift, usable
+
+    plain = [n for n in config.fixes if not n.startswith("ccm_") and n != "augmentation"]
+    fixes = {name: ColourFix(name).fit() for name in plain}
+    fixes.setdefault("none", ColourFix("none").fit())
+    shifts = []
+    for (sensor, s), (source, target) in calibration.frames.items():
+        seen = usable(source, target)
+        # The patches' linear means, encoded for ColourFix (which decodes them again).
+        charts = {"chart_source": srgb_encode(source["linear"][seen]).astype(float),
+                  "chart_target": srgb_encode(target["linear"][seen]).astype(float)}
         for name in (f for f in config.fixes if f.startswith("ccm_")):
-            fixes[f"{name}@{sensor}"] = ColourFix(name).fit(chart_source=source, chart_target=target)
+            fixes[f"{name}@{ccm_suffix(sensor, s)}"] = ColourFix(name).fit(**charts)
+        shifts.append(channel_shift(source["linear"], target["linear"]))
+    if "augmentation" in config.fixes:
+        fixes["augmentation"] = ColourFix("augmentation").fit(shifts=shifts)
     return fixes
 
 
@@ -77,9 +144,11 @@ def train_fixes(config: StudyConfig) -> tuple[str, ...]:
     return tuple(f for f in TRAIN_FIXES if f in config.fixes)
 
 
-def test_fixes(config: StudyConfig, sensor: str) -> tuple[str, ...]:
-    """Fix columns extracted for a test sensor (calibrations fitted for that sensor)."""
-    return tuple(f"{f}@{sensor}" if f.startswith("ccm_") else f
+def test_fixes(config: StudyConfig, sensor: str, seed_index: int = 0) -> tuple[str, ...]:
+    """Fix columns extracted for a test sensor's scenes at a seed (calibrations fitted for
+    that sensor on that seed's calibration frame); the columns are in the same order for
+    every seed."""
+    return tuple(f"{f}@{ccm_suffix(sensor, seed_index)}" if f.startswith("ccm_") else f
                  for f in config.fixes if f != "augmentation")
 
 
@@ -148,8 +217,8 @@ def class_counts(results: dict[str, list[dict]], config: StudyConfig,
                           "is_paper_set": set(config.objects) == set(PAPER_CLASSES)}}
 
 
-def plan(config: StudyConfig) -> Plan:
-    """Every job of the study."""
+def plan(config: StudyConfig, root: str | None = None) -> Plan:
+    """Every job of the study (the fixes are fitted when first asked for, :class:`Plan`)."""
     objects = config.objects
     rig = get_sensor("ycb_rig")
     jobs: dict[str, list[Job]] = {"scenario1": [
@@ -160,13 +229,11 @@ def plan(config: StudyConfig) -> Plan:
         for s in range(config.seeds):
             jobs[f"scenario2/{sensor}/{s}"] = [
                 Job("table", (k,), derived_seed(config, 2, s, i), get_sensor(sensor), "lab",
-                    config.s2_views, fixes=test_fixes(config, sensor))
+                    config.s2_views, fixes=test_fixes(config, sensor, s))
                 for i, k in enumerate(objects)]
     for name, effects in effect_settings(config).items():
-        jobs[f"effects/{name}"] = [
-            Job("table", (k,), derived_seed(config, 2, 0, i), hybrid_sensor(effects), IN_SITU_LIGHTING,
-                config.effect_views)
-            for i, k in enumerate(objects[:config.effect_objects])]
+        jobs[f"effects/{name}"] = [Job("table", (k,), seed, hybrid_sensor(effects), IN_SITU_LIGHTING, views)
+                                   for k, seed, views in effect_scenes(config)]
     from . import attribution, decomposition
 
     jobs.update(attribution.jobs(config))
@@ -183,7 +250,7 @@ def plan(config: StudyConfig) -> Plan:
         rng = np.random.default_rng([config.seed, 4])  # the same scenes for every sensor
     jobs = {name: [dataclasses.replace(j, background=config.background) for j in group]
             for name, group in jobs.items()}
-    return Plan(jobs, fit_fixes(config))
+    return Plan(jobs, config, root)
 
 
 def with_assumptions(config: StudyConfig, job: Job) -> Job:
@@ -218,6 +285,39 @@ def with_assumptions(config: StudyConfig, job: Job) -> Job:
     if sensor is not job.sensor:
         changes["sensor"] = sensor
     return replace(job, **changes) if changes else job
+
+
+def effect_views_per_seed(config: StudyConfig) -> int:
+    """Views of each effects scene: ``effect_views`` per object shared out over the seeds'
+    drops (rounded up), so that every seed brings its own scenes at about the same cost."""
+    return -(-config.effect_views // config.seeds)
+
+
+def effect_scenes(config: StudyConfig) -> list[tuple[str, int, int]]:
+    """(object, scene seed, views) of every effects and Shapley job, seed-major: each seed's
+    scenario-2 drop of each of the first ``effect_objects`` objects."""
+    views = effect_views_per_seed(config)
+    return [(k, derived_seed(config, 2, s, i), views)
+            for s in range(config.seeds) for i, k in enumerate(config.objects[:config.effect_objects])]
+
+
+def per_seed(results: list[dict], config: StudyConfig) -> list[list[dict]]:
+    """The results of an effects or Shapley phase (:func:`effect_scenes`' order, seed-major;
+    classes left out of training removed from every seed alike) split by seed, for each
+    learning seed to be tested on its own drops.
+
+    Raises
+    ------
+    ValueError
+        When the results do not split into ``config.seeds`` runs of the same objects.
+    """
+    n, rest = divmod(len(results), config.seeds)
+    chunks = [results[s * n:(s + 1) * n] for s in range(config.seeds)]
+    labels = [[str(np.asarray(r["label"])[0]) if len(r["label"]) else "" for r in c] for c in chunks]
+    if rest or n == 0 or any(lab != labels[0] for lab in labels):
+        raise ValueError(f"an effects phase must hold the same objects for each of the {config.seeds} seeds, "
+                         f"got {len(results)} scenes")
+    return chunks
 
 
 def effect_settings(config: StudyConfig) -> dict[str, tuple[str, ...]]:

@@ -107,3 +107,100 @@ def checker_prop(world_from_chart, size_m: tuple[float, float] = SIZE_M):
 
     return RenderObject(key="colorchecker", obj_id=0, mesh=checker_mesh(size_m),
                         world_from_object=np.asarray(world_from_chart, dtype=float))
+
+
+#: Texels of a patch and of the border in :func:`checker_mesh`'s texture (its defaults).
+MESH_PATCH_PX, MESH_BORDER_PX = 32, 4
+
+
+def patch_at(xy_chart: np.ndarray, size_m: tuple[float, float] = SIZE_M,
+             patch_px: int = MESH_PATCH_PX, border_px: int = MESH_BORDER_PX) -> np.ndarray:
+    """Patch index (...,) int16 at points (..., 2) of :func:`checker_mesh`'s plane (its frame,
+    metres), -1 on the border or off the chart.
+
+    The texture's first row lies at the chart's top (+y, texture coordinate v = 1, OpenGL's
+    convention that trimesh and pyrender follow), its first column at -x.
+    """
+    xy = np.asarray(xy_chart, dtype=np.float64)
+    cell = patch_px + border_px
+    width, height = COLS * cell + border_px, ROWS * cell + border_px  # texels
+    col_t = (xy[..., 0] / size_m[0] + 0.5) * width
+    row_t = (0.5 - xy[..., 1] / size_m[1]) * height
+    c, r = np.floor((col_t - border_px) / cell), np.floor((row_t - border_px) / cell)
+    inside = ((col_t - border_px - c * cell) < patch_px) & ((row_t - border_px - r * cell) < patch_px)
+    inside &= (c >= 0) & (c < COLS) & (r >= 0) & (r < ROWS)
+    return np.where(inside, r * COLS + c, -1).astype(np.int16)
+
+
+def patch_index_image(world_from_chart: np.ndarray, world_from_camera: np.ndarray, intrinsics,
+                      depth: np.ndarray, size_m: tuple[float, float] = SIZE_M,
+                      tolerance_m: float = 0.005) -> np.ndarray:
+    """Which chart patch each pixel of a rendered view shows, (H, W) int16, -1 none.
+
+    Each pixel's ray (OpenCV pinhole, ``intrinsics``) meets the chart's plane at a depth; the
+    pixel shows the patch there when the rendered ideal ``depth`` (H, W, metres, z along the
+    optical axis) agrees within ``tolerance_m`` (else something stands in front of the chart).
+
+    Parameters
+    ----------
+    world_from_chart, world_from_camera : (4, 4) float
+        Poses of the chart (:func:`checker_prop`) and of the colour camera (OpenCV axes).
+    intrinsics : sim.camera.Intrinsics
+        Of the view ``depth`` was rendered with.
+    depth : (H, W) float, metres, 0 = nothing
+    """
+    depth = np.asarray(depth, dtype=np.float64)
+    if depth.shape != (intrinsics.height, intrinsics.width):
+        raise ValueError(f"depth must have the view's shape {(intrinsics.height, intrinsics.width)}, "
+                         f"got {depth.shape}")
+    chart_from_camera = np.linalg.inv(np.asarray(world_from_chart, float)) @ np.asarray(world_from_camera, float)
+    rot, origin = chart_from_camera[:3, :3], chart_from_camera[:3, 3]
+    v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
+    rays = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy,
+                     np.ones(u.shape)], axis=-1) @ rot.T  # in the chart's frame, per unit camera z
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = -origin[2] / rays[..., 2]  # camera-frame depth where the ray meets the plane
+    hit = np.isfinite(z) & (z > 0) & (depth > 0) & (np.abs(depth - z) < tolerance_m)
+    xy = origin[:2] + np.where(hit, z, 0.0)[..., None] * rays[..., :2]
+    return np.where(hit, patch_at(xy, size_m), -1).astype(np.int16)
+
+
+def erode_patches(index: np.ndarray, margin_px: int) -> np.ndarray:
+    """``index`` (H, W) with every pixel within ``margin_px`` of another patch, the border or
+    anything else set to -1 (demosaicing, noise correlation and JPEG mix colours there)."""
+    from scipy.ndimage import maximum_filter, minimum_filter
+
+    if margin_px < 0:
+        raise ValueError(f"margin_px must be >= 0, got {margin_px}")
+    size = 2 * int(margin_px) + 1
+    same = (minimum_filter(index, size, mode="constant", cval=-1) == index) & \
+        (maximum_filter(index, size, mode="constant", cval=-1) == index)
+    return np.where(same, index, -1).astype(np.int16)
+
+
+def patch_colours(rgb: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean linear colour of each patch in a frame, and its pixel count.
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) uint8, sRGB-encoded frame
+    index : (H, W) int, patch per pixel (-1 none), e.g. :func:`erode_patches`
+
+    Returns
+    -------
+    linear : (24, 3) float64, 0-1 (the sRGB decoding of every pixel, then the mean; NaN for a
+        patch with no pixel)
+    pixels : (24,) int64
+    """
+    from render.colour.pipeline import srgb_decode
+
+    index = np.asarray(index)
+    if index.shape != rgb.shape[:2]:
+        raise ValueError(f"index must have the frame's shape {rgb.shape[:2]}, got {index.shape}")
+    keep = index >= 0
+    linear = srgb_decode(np.asarray(rgb)[keep].astype(np.float32) / 255).astype(np.float64)
+    n = ROWS * COLS
+    pixels = np.bincount(index[keep], minlength=n)[:n]
+    sums = np.stack([np.bincount(index[keep], weights=linear[:, c], minlength=n)[:n] for c in range(3)], 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return sums / pixels[:, None], pixels.astype(np.int64)

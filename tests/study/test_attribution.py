@@ -68,7 +68,8 @@ def test_the_section_shares_out_the_whole_cost(_cache):
     results = {f"shapley/{k}": _phase(np.random.default_rng(i), v) for i, (k, v) in enumerate(noise.items())}
     X = np.repeat(np.array([0.0, 2.0, 4.0]), 10)[:, None] * np.ones(15) + rng.normal(0, 0.3, (30, 15))
     train = Samples(X, np.repeat(np.array(["a", "b", "c"]), 10), np.ones(30, bool))
-    out = attribution.section(quick(bootstrap=100), results, train, "knn_fine", rng, groups=groups)
+    out = attribution.section(quick(bootstrap=100, effect_objects=12), results, train, "knn_fine", rng,
+                              groups=groups)
     rows = out["players"]
     assert out["method"] == "exact" and out["evaluations"] == 4
     assert sum(r["shapley"] for r in rows.values()) == pytest.approx(out["total"])

@@ -179,8 +179,8 @@ def test_fixes_are_estimators_and_reject_unknown_names():
 
 def test_augmentation_is_seeded_and_changes_colours():
     colours = np.full((10, 3), 100.0)
-    a = augment_colours(colours, np.random.default_rng(0))
-    b = augment_colours(colours, np.random.default_rng(0))
+    a = augment_colours(colours, np.random.default_rng(0), 4, 0.15, 0.2)
+    b = augment_colours(colours, np.random.default_rng(0), 4, 0.15, 0.2)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert not np.allclose(a[0], colours)
 

@@ -1,0 +1,259 @@
+"""ColorChecker calibration in the scene: the chart stands on the lab table of a scenario-2
+scene and is seen in the same frame, through the same sensor state, as the table and object.
+
+One calibration frame per Kinect and per seed: the scenario-2 scene of the first object
+(that seed's drop), the chart propped on the far half of the table on the side away from the
+object, facing the tripod's first view of the scene, rendered through the full sensor chain
+under the lab's light (automatic exposure and white balance meter the frame with the chart in
+it). The rig sees the same scene from the same pose under its studio light (the state its
+training views were taken in). Each patch's pixels are known from the render
+(:func:`render.colour.checker.patch_index_image`: the ray through a pixel meets the chart's
+plane where the rendered depth is), eroded by :data:`PATCH_MARGIN_PX`, and averaged in linear
+RGB; the calibration matrices map the Kinect's patches onto the rig's (Cheung 2004, Finlayson
+2015) in linear RGB. The objects' own scenario-2 frames stay without the chart.
+
+The same frames measure the colour shift the augmentation must span (per-channel gains on the
+neutral patches, :func:`channel_shift`) and, through the spectral look-up alone, how linear
+the simulated camera responses are (:func:`spectral_linearity`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from render.colour.checker import (
+    SIZE_M,
+    checker_images,
+    checker_prop,
+    checker_reflectances,
+    erode_patches,
+    patch_colours,
+    patch_index_image,
+)
+from sim.transforms import make_pose
+
+#: How far the chart leans back from vertical (assumption: propped on a small stand, as a
+#: chart is held up for a photograph; it then faces a camera tilted 30 degrees down more
+#: squarely).
+CHART_LEAN_DEG = 20.0
+#: Where the chart's lower edge may stand on the table, (x, y) metres from its centre: the far
+#: half (the tripod stands at -x), to one side (assumption: clear of an object dropped near
+#: the centre; the spot farther from the object is taken).
+CHART_SPOTS_M = ((0.2, 0.15), (0.2, -0.15))
+#: Gap between the chart's lower edge and the table top, metres (no depth fight at the edge).
+CHART_LIFT_M = 0.002
+#: Pixels dropped at each patch's edge before averaging (assumption: covers the bilinear and
+#: Malvar demosaic kernels, 1-2 px, and the Kinect v1's 0.9 px noise correlation; JPEG's
+#: chroma blocks reach further, but a wider margin would leave the Kinect v2's patches, about
+#: 11 px across at the study's 640 x 360, with almost nothing).
+PATCH_MARGIN_PX = 2
+#: A patch with fewer eroded pixels than this in either view is left out of the fit (4 x 4).
+MIN_PATCH_PX = 16
+#: The rig's view of the chart is taken under this light: the state of its training views.
+TARGET_LIGHTING = "studio"
+#: The neutral patches that measure the channel gains (neutral 8 to 3.5; white may clip and
+#: black is noise).
+NEUTRAL_PATCHES = (19, 20, 21, 22)
+#: The augmentation's 95% span reaches this many times the largest measured shift
+#: (assumption: a margin of 25%), its standard deviations rounded up to 0.01 (so that a
+#: shift barely moved by a sweep leaves the training views' cache valid).
+SPAN_MARGIN, SPAN_STEP = 1.25, 0.01
+Z95 = 1.959964
+#: Bump when the calibration frames change, so old cache entries are not reused.
+CALIBRATION_VERSION = 1
+
+
+def chart_pose(world_from_camera: np.ndarray, object_xy=(0.0, 0.0), lean_deg: float = CHART_LEAN_DEG,
+               size_m: tuple[float, float] = SIZE_M) -> np.ndarray:
+    """World-from-chart pose (4, 4) of a chart standing on the table top (z = 0), at the spot
+    of :data:`CHART_SPOTS_M` farther from ``object_xy``, turned to face the camera at
+    ``world_from_camera`` and leaning back by ``lean_deg``; the chart faces its +z."""
+    eye = np.asarray(world_from_camera, float)[:3, 3]
+    obj = np.asarray(object_xy, float)[:2]
+    spot = max(CHART_SPOTS_M, key=lambda s: float(np.hypot(*(np.asarray(s) - obj))))
+    base = np.array([spot[0], spot[1], CHART_LIFT_M])
+    towards = eye[:2] - base[:2]
+    towards = np.array([*(towards / np.linalg.norm(towards)), 0.0])
+    lean = math.radians(lean_deg)
+    up = np.array([0.0, 0.0, 1.0])
+    normal = math.cos(lean) * towards + math.sin(lean) * up
+    x_axis = np.cross(-towards, up)  # the camera's right, seen from the camera
+    y_axis = np.cross(normal, x_axis)
+    centre = base + 0.5 * size_m[1] * y_axis
+    return make_pose(np.stack([x_axis, y_axis, normal], axis=1), centre)
+
+
+def render_calibration(job, root: str | None) -> dict:
+    """Render the first view of ``job`` (a ``table`` job) with the chart in the scene, and read
+    the patches: the frame (H, W, 3) uint8, the eroded patch index (H, W), the patches' linear
+    means (24, 3) and pixel counts (24,), the chart's and the camera's poses (4, 4)."""
+    from render.renderer import SceneRenderer
+    from render.scene import scene_from_settled
+    from render.views import render_frame
+
+    from .frames import _catalogue, cameras_for, release_renderer, render_size, settled_scene
+
+    catalogue = _catalogue(root)
+    settled = settled_scene(job, root)
+    camera = cameras_for(job)[0]
+    pose = chart_pose(camera.pose, np.asarray(settled.objects[0].world_from_object)[:2, 3])
+    from render.lighting import get_lighting
+
+    scene = scene_from_settled(settled, catalogue, get_lighting(job.lighting), props=(checker_prop(pose),))
+    k = render_size(job.sensor)
+    release_renderer()  # one renderer at a time per process
+    with SceneRenderer(scene, k.width, k.height, shared=True) as renderer:
+        frame = render_frame(renderer, camera.pose, job.sensor, seed=job.seed, rgb_intrinsics=k,
+                             name="calibration")
+    index = erode_patches(patch_index_image(pose, camera.pose, k, frame.depth_ideal), PATCH_MARGIN_PX)
+    linear, pixels = patch_colours(frame.rgb, index)
+    return {"rgb": frame.rgb, "index": index, "linear": linear, "pixels": pixels,
+            "chart_pose": pose, "camera_pose": np.asarray(camera.pose, float)}
+
+
+def cached_calibration(job, root: str | None) -> dict:
+    """:func:`render_calibration` through the on-disk cache (keyed like the study's jobs)."""
+    from sim.cache import cache_dir, cached
+
+    from .frames import job_digest
+
+    digest = hashlib.sha256(json.dumps([job_digest(job, root, {}), CALIBRATION_VERSION,
+                                        hashlib.sha256(Path(__file__).read_bytes()).hexdigest()]).encode())
+    return cached(cache_dir("calibration") / f"{digest.hexdigest()}.npz", _decode,
+                  lambda: render_calibration(job, root), _encode)
+
+
+def _encode(result: dict) -> bytes:
+    buffer = io.BytesIO()
+    np.savez(buffer, **result)
+    return buffer.getvalue()
+
+
+def _decode(payload: bytes) -> dict:
+    with np.load(io.BytesIO(payload), allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def usable(source: dict, target: dict, minimum: int = MIN_PATCH_PX) -> np.ndarray:
+    """(24,) bool: patches with at least ``minimum`` eroded pixels in both views."""
+    return (np.asarray(source["pixels"]) >= minimum) & (np.asarray(target["pixels"]) >= minimum)
+
+
+def channel_shift(source: np.ndarray, target: np.ndarray, patches=NEUTRAL_PATCHES) -> dict:
+    """The shift from ``target`` (the rig's view) to ``source`` (a Kinect's) as per-channel
+    gains on the neutral patches, (24, 3) linear each: natural-log gains (3,) (the mean over
+    the patches of log(source / target)), split into brightness (their mean) and chroma (each
+    channel's gain over the brightness)."""
+    s, t = np.asarray(source, float)[list(patches)], np.asarray(target, float)[list(patches)]
+    keep = np.all(np.isfinite(s) & np.isfinite(t) & (s > 0) & (t > 0), axis=1)
+    if not keep.any():
+        raise ValueError("channel_shift: no neutral patch is seen in both views")
+    log_gain = np.mean(np.log(s[keep] / t[keep]), axis=0)
+    brightness = float(log_gain.mean())
+    return {"log_gain": log_gain.tolist(), "brightness": brightness,
+            "chroma": (log_gain - brightness).tolist(), "gain": np.exp(log_gain).tolist()}
+
+
+def augmentation_span(shifts: list[dict], margin: float = SPAN_MARGIN, step: float = SPAN_STEP) -> dict:
+    """Standard deviations (natural log) of the augmentation's brightness and per-channel
+    gains such that its 95% span (+-1.96 sd) reaches ``margin`` times the largest measured
+    brightness and chroma shift of ``shifts`` (:func:`channel_shift`), rounded up to ``step``
+    (at least one step)."""
+    if not shifts:
+        raise ValueError("augmentation_span needs at least one measured shift, got none")
+    b_signed = max((s["brightness"] for s in shifts), key=abs)
+    c_signed = max((v for s in shifts for v in s["chroma"]), key=abs)
+    b, c = abs(b_signed), abs(c_signed)
+
+    def sd(x):
+        return max(step, math.ceil(round(margin * x / Z95 / step, 9)) * step)
+
+    return {"brightness_sigma": sd(b), "gain_sigma": sd(c), "z95": Z95, "margin": margin,
+            "covers": {"brightness": b, "chroma": c, "brightness_gain": math.exp(b_signed),
+                       "chroma_gain": math.exp(c_signed)}}
+
+
+def linear_fit_residual(source: np.ndarray, target: np.ndarray) -> float:
+    """Relative residual ||S M - T|| / ||T|| (Frobenius) of the least-squares 3x3 matrix M
+    mapping (N, 3) ``source`` onto ``target``."""
+    s, t = np.asarray(source, float), np.asarray(target, float)
+    matrix, *_ = np.linalg.lstsq(s, t, rcond=None)
+    return float(np.linalg.norm(s @ matrix - t) / np.linalg.norm(t))
+
+
+def _spectral_state(sensor) -> tuple[str, str]:
+    """The (illuminant, camera) a sensor's colour chain sees through."""
+    def param(stage: str, default: str) -> str:
+        try:
+            s = sensor.stage(stage)
+        except ValueError:
+            return default
+        return s.params.get("name", default) if s.enabled else default
+
+    return param("illuminant", "D65"), param("camera_sensitivity", "srgb")
+
+
+def spectral_linearity(source_sensor, target_sensor) -> dict:
+    """How far from a 3x3 map the two sensors' raw responses to the 24 patches are, before any
+    non-linear stage (exposure clipping, white-balance clipping, tone curve, JPEG).
+
+    ``in_scene``: the chart's texture colours through the study's spectral look-up (Mallett
+    2019's recovery, a linear combination of three basis spectra: the response is linear in
+    linear RGB, so the residual is rounding); ``measured_reflectances``: the chart's measured
+    spectra under the same illuminants and cameras (metamerism: no exact 3x3 map exists).
+    """
+    from render.colour.lut import lookup_response
+    from render.colour.spectra import camera_response
+
+    (ia, ca), (ib, cb) = _spectral_state(source_sensor), _spectral_state(target_sensor)
+    _, albedo = checker_images(patch_px=1, border_px=0)  # one texel per patch, sRGB codes
+    codes = albedo.reshape(-1, 3)
+    rec_a, rec_b = lookup_response(codes, ia, ca), lookup_response(codes, ib, cb)
+    refl = checker_reflectances()
+    meas_a, meas_b = camera_response(refl, ia, ca), camera_response(refl, ib, cb)
+    return {"in_scene": linear_fit_residual(rec_a, rec_b),
+            "measured_reflectances": linear_fit_residual(meas_a, meas_b),
+            "source": {"illuminant": ia, "camera": ca}, "target": {"illuminant": ib, "camera": cb}}
+
+
+@dataclass
+class Calibration:
+    """The calibration frames of a study run, by ``(sensor, seed)``: each a pair of
+    :func:`render_calibration` results, the Kinect's (``source``) and the rig's (``target``)."""
+
+    frames: dict
+
+    def summary(self, fits: dict | None = None) -> dict:
+        """JSON-ready record: per sensor and seed, where the chart was, the pixels of each
+        patch in both views, the patches used, the shift and the spectral linearity."""
+        out = {"placement": {"lean_deg": CHART_LEAN_DEG, "spots_m": [list(s) for s in CHART_SPOTS_M],
+                             "patch_margin_px": PATCH_MARGIN_PX, "min_patch_px": MIN_PATCH_PX,
+                             "target_lighting": TARGET_LIGHTING,
+                             "where": "standing on the lab table of the scenario-2 scene of the first object "
+                                      "(that seed's drop and its first tripod view), in one frame with the table "
+                                      "and the object",
+                             "objects_frames": "without the chart"},
+               "frames": {}}
+        for (sensor, seed), (source, target) in self.frames.items():
+            chart = np.asarray(source["chart_pose"])
+            camera = np.asarray(source["camera_pose"])
+            out["frames"][f"{sensor}/{seed}"] = {
+                "sensor": sensor, "seed_index": seed,
+                "chart_centre_m": np.round(chart[:3, 3], 4).tolist(),
+                "chart_normal": np.round(chart[:3, 2], 4).tolist(),
+                "camera_distance_m": round(float(np.linalg.norm(camera[:3, 3] - chart[:3, 3])), 4),
+                "patch_pixels": np.asarray(source["pixels"]).tolist(),
+                "rig_patch_pixels": np.asarray(target["pixels"]).tolist(),
+                "patches_used": int(usable(source, target).sum()),
+                "shift": channel_shift(source["linear"], target["linear"]),
+                "fit_residual_after_chain": linear_fit_residual(*(np.asarray(v["linear"])[usable(source, target)]
+                                                                  for v in (source, target))),
+                **({"fits": fits[(sensor, seed)]} if fits and (sensor, seed) in fits else {})}
+        return out
