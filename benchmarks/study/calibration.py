@@ -37,16 +37,18 @@ from render.colour.checker import (
     patch_colours,
     patch_index_image,
 )
+from render.sensors import get_sensor
 from sim.transforms import make_pose
 
 #: How far the chart leans back from vertical (assumption: propped on a small stand, as a
 #: chart is held up for a photograph; it then faces a camera tilted 30 degrees down more
 #: squarely).
 CHART_LEAN_DEG = 20.0
-#: Where the chart's lower edge may stand on the table, (x, y) metres from its centre: the far
-#: half (the tripod stands at -x), to one side (assumption: clear of an object dropped near
-#: the centre; the spot farther from the object is taken).
-CHART_SPOTS_M = ((0.2, 0.15), (0.2, -0.15))
+#: Where the chart's lower edge may stand on the table, (x, y) metres from its centre, in the
+#: order tried (the tripod stands at -x): the far half first, then nearer the camera, always to
+#: one side (assumption: spots on the 0.8 x 0.6 m lab table that hold the 28 cm chart). The
+#: first spot where the object hides the least of the chart in the image is taken.
+CHART_SPOTS_M = ((0.2, 0.15), (0.2, -0.15), (0.05, 0.15), (0.05, -0.15), (-0.1, 0.15), (-0.1, -0.15))
 #: Gap between the chart's lower edge and the table top, metres (no depth fight at the edge).
 CHART_LIFT_M = 0.002
 #: Pixels dropped at each patch's edge before averaging (assumption: covers the bilinear and
@@ -70,14 +72,12 @@ Z95 = 1.959964
 CALIBRATION_VERSION = 1
 
 
-def chart_pose(world_from_camera: np.ndarray, object_xy=(0.0, 0.0), lean_deg: float = CHART_LEAN_DEG,
-               size_m: tuple[float, float] = SIZE_M) -> np.ndarray:
-    """World-from-chart pose (4, 4) of a chart standing on the table top (z = 0), at the spot
-    of :data:`CHART_SPOTS_M` farther from ``object_xy``, turned to face the camera at
-    ``world_from_camera`` and leaning back by ``lean_deg``; the chart faces its +z."""
+def chart_pose_at(spot, world_from_camera: np.ndarray, lean_deg: float = CHART_LEAN_DEG,
+                  size_m: tuple[float, float] = SIZE_M) -> np.ndarray:
+    """World-from-chart pose (4, 4) of a chart whose lower edge stands at ``spot`` (x, y) on the
+    table top (z = 0), turned to face the camera at ``world_from_camera`` and leaning back by
+    ``lean_deg``; the chart faces its +z."""
     eye = np.asarray(world_from_camera, float)[:3, 3]
-    obj = np.asarray(object_xy, float)[:2]
-    spot = max(CHART_SPOTS_M, key=lambda s: float(np.hypot(*(np.asarray(s) - obj))))
     base = np.array([spot[0], spot[1], CHART_LIFT_M])
     towards = eye[:2] - base[:2]
     towards = np.array([*(towards / np.linalg.norm(towards)), 0.0])
@@ -90,10 +90,58 @@ def chart_pose(world_from_camera: np.ndarray, object_xy=(0.0, 0.0), lean_deg: fl
     return make_pose(np.stack([x_axis, y_axis, normal], axis=1), centre)
 
 
+def _image_box(points_world: np.ndarray, world_from_camera: np.ndarray, intrinsics) -> np.ndarray:
+    """(4,) u0, v0, u1, v1 of the projections of (N, 3) world points (those in front)."""
+    cam = (np.asarray(points_world, float) - world_from_camera[:3, 3]) @ world_from_camera[:3, :3]
+    cam = cam[cam[:, 2] > 1e-3]
+    if not len(cam):
+        return np.zeros(4)
+    u = intrinsics.fx * cam[:, 0] / cam[:, 2] + intrinsics.cx
+    v = intrinsics.fy * cam[:, 1] / cam[:, 2] + intrinsics.cy
+    return np.array([u.min(), v.min(), u.max(), v.max()])
+
+
+def hidden_share(pose: np.ndarray, obstacles: np.ndarray, world_from_camera: np.ndarray, intrinsics,
+                 size_m: tuple[float, float] = SIZE_M) -> float:
+    """Share of the chart's image box (at ``pose``) that the image box of ``obstacles`` (N, 3
+    world points, e.g. the object's vertices) covers: 0 when they do not overlap."""
+    w, h = size_m
+    corners = np.array([[-w / 2, -h / 2, 0, 1], [w / 2, -h / 2, 0, 1], [w / 2, h / 2, 0, 1], [-w / 2, h / 2, 0, 1]])
+    chart = _image_box((corners @ pose.T)[:, :3], world_from_camera, intrinsics)
+    if not len(obstacles):
+        return 0.0
+    other = _image_box(obstacles, world_from_camera, intrinsics)
+    overlap = np.prod(np.maximum(0.0, np.minimum(chart[2:], other[2:]) - np.maximum(chart[:2], other[:2])))
+    return float(overlap / max(np.prod(chart[2:] - chart[:2]), 1e-9))
+
+
+def chart_pose(world_from_camera: np.ndarray, intrinsics, obstacles=None, lean_deg: float = CHART_LEAN_DEG,
+               size_m: tuple[float, float] = SIZE_M) -> np.ndarray:
+    """The chart's pose (:func:`chart_pose_at`) at the first of :data:`CHART_SPOTS_M` where
+    ``obstacles`` (N, 3 world points, the object's vertices) hide the least of it in the image
+    of the camera at ``world_from_camera`` with ``intrinsics``."""
+    obstacles = np.zeros((0, 3)) if obstacles is None else np.asarray(obstacles, float).reshape(-1, 3)
+    poses = [chart_pose_at(spot, world_from_camera, lean_deg, size_m) for spot in CHART_SPOTS_M]
+    hidden = [hidden_share(p, obstacles, np.asarray(world_from_camera, float), intrinsics, size_m) for p in poses]
+    return poses[int(np.argmin(hidden))]  # argmin: the first of equals
+
+
+def object_points(scene, limit: int = 4000) -> np.ndarray:
+    """(N, 3) world points of every object of a render scene (each mesh's vertices, at most
+    ``limit`` per object, evenly strided)."""
+    out = [np.zeros((0, 3))]
+    for o in scene.objects:
+        vertices = np.asarray(o.mesh.vertices, float)
+        vertices = vertices[::max(1, len(vertices) // limit)]
+        out.append(vertices @ o.world_from_object[:3, :3].T + o.world_from_object[:3, 3])
+    return np.vstack(out)
+
+
 def render_calibration(job, root: str | None) -> dict:
     """Render the first view of ``job`` (a ``table`` job) with the chart in the scene, and read
     the patches: the frame (H, W, 3) uint8, the eroded patch index (H, W), the patches' linear
     means (24, 3) and pixel counts (24,), the chart's and the camera's poses (4, 4)."""
+    from render.lighting import get_lighting
     from render.renderer import SceneRenderer
     from render.scene import scene_from_settled
     from render.views import render_frame
@@ -103,11 +151,11 @@ def render_calibration(job, root: str | None) -> dict:
     catalogue = _catalogue(root)
     settled = settled_scene(job, root)
     camera = cameras_for(job)[0]
-    pose = chart_pose(camera.pose, np.asarray(settled.objects[0].world_from_object)[:2, 3])
-    from render.lighting import get_lighting
-
-    scene = scene_from_settled(settled, catalogue, get_lighting(job.lighting), props=(checker_prop(pose),))
     k = render_size(job.sensor)
+    bare = scene_from_settled(settled, catalogue, get_lighting(job.lighting))
+    # Placed from the Kinect's view: the rig's, from the same pose, sees the same chart.
+    pose = chart_pose(camera.pose, render_size(get_sensor("kinect_v1")), object_points(bare))
+    scene = scene_from_settled(settled, catalogue, get_lighting(job.lighting), props=(checker_prop(pose),))
     release_renderer()  # one renderer at a time per process
     with SceneRenderer(scene, k.width, k.height, shared=True) as renderer:
         frame = render_frame(renderer, camera.pose, job.sensor, seed=job.seed, rgb_intrinsics=k,

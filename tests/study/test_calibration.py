@@ -38,12 +38,19 @@ def test_patch_layout_matches_the_chart_texture():
     assert patch_at(np.array([[0.0, h / 2 - 0.001], [w, 0.0]])).tolist() == [-1, -1]  # border, off the chart
 
 
-def test_the_chart_faces_the_camera_standing_on_the_table():
+def test_the_chart_faces_the_camera_standing_on_the_table_clear_of_the_object():
+    from sim.rigs import KINECT_RGB_INTRINSICS as K
     from sim.rigs import TripodRig
 
     camera = TripodRig().camera(1.0, 15.0)
-    pose = chart_pose(camera.pose, object_xy=(0.2, 0.15))
-    assert pose[1, 3] < 0  # the spot away from the object
+    free = chart_pose(camera.pose, K)
+    np.testing.assert_allclose(free, calibration.chart_pose_at(calibration.CHART_SPOTS_M[0], camera.pose))
+    # An object standing in front of the first spot's chart: another spot is taken.
+    blocker = np.stack(np.meshgrid([0.1], np.linspace(0.08, 0.22, 5), np.linspace(0.0, 0.25, 5)), -1).reshape(-1, 3)
+    first = calibration.chart_pose_at(calibration.CHART_SPOTS_M[0], camera.pose)
+    assert calibration.hidden_share(first, blocker, camera.pose, K) > 0.1
+    pose = chart_pose(camera.pose, K, blocker)
+    assert calibration.hidden_share(pose, blocker, camera.pose, K) == 0.0
     normal, up = pose[:3, 2], pose[:3, 1]
     to_camera = camera.pose[:3, 3] - pose[:3, 3]
     assert normal @ to_camera / np.linalg.norm(to_camera) > 0.9  # faces the tripod

@@ -34,8 +34,11 @@ def test_report_has_every_section_and_the_figures(tiny_study):
                     "## 3. Where the sensor part", "## 4. Colour fixes", "## 5. Segmentation", "## Reading",
                     "Configuration and versions"):
         assert heading in report
+    assert "**The chart is in the scene.**" in report and "Augmentation (`augmentation` row) spans" in report
+    assert "inside the span" in report and "Mallett and Yuksel 2019" in report
     for name in ("table1.png", "confusion_scenario1.png", "confusion_scenario2.png",
-                 "gap_waterfall.png", "fixes.png", "sensors.png", "decomposition.png", "shapley.png"):
+                 "gap_waterfall.png", "fixes.png", "sensors.png", "decomposition.png", "shapley.png",
+                 "calibration.png"):
         assert (out / name).stat().st_size > 1000
         assert name in report
 
@@ -60,6 +63,16 @@ def test_report_and_results_agree(tiny_study):
     row = results["results"]["table1"]["kinect_v1"]["network"]["shape+visual"]
     assert dec["gap"] == pytest.approx(row["scenario1"]["accuracy"] - row["scenario2"]["accuracy"], abs=1e-9)
     assert "sensor_recovered" in results["results"]["fixes"]["grey_world"]
+    cal = results["results"]["calibration"]
+    frame = cal["frames"]["kinect_v1/0"]
+    assert frame["patches_used"] == 24 and min(frame["patch_pixels"]) >= cal["placement"]["min_patch_px"]
+    assert set(frame["fits"]) == {"ccm_cheung"} and len(frame["fits"]["ccm_cheung"]) == 3
+    assert cal["augmentation_span"]["brightness_sigma"] * cal["augmentation_span"]["z95"] >= \
+        abs(frame["shift"]["brightness"])
+    assert cal["spectral_linearity"]["kinect_v1"]["in_scene"] < 1e-5
+    assert "calibration_s" in results["timings"]
+    if results["results"]["fix_selection"] is not None:
+        assert results["results"]["fix_selection"]["split_seed"] == [0, 11]
 
 
 def test_same_seed_gives_identical_numbers(tiny_study, tmp_path, monkeypatch):
