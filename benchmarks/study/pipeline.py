@@ -13,7 +13,7 @@ from sim.serialize import atomic_write_bytes
 from sim.versions import versions
 
 from . import figures as fig
-from .analysis import analyse
+from .analysis import SPLIT_KEY, analyse
 from .config import StudyConfig
 from .frames import Job, _catalogue, cameras_for, release_renderer, render_size, renderer_for, settled_scene
 from .report import write_report
@@ -139,7 +139,8 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
             "versions": versions(), "ycb_root": root}
     document = {"config": config.to_dict(), "results": analysis, "figures": figures, **meta,
                 "model": model_dir.name,
-                "seeds": {"master": config.seed, "learning": [config.seed + s for s in range(config.seeds)]},
+                "seeds": {"master": config.seed, "learning": [config.seed + s for s in range(config.seeds)],
+                          "fix_selection_split": [config.seed, SPLIT_KEY]},
                 "elapsed_s": round(time.perf_counter() - start, 1), "timings": timings}
     atomic_write_bytes(out / "results.json",
                        (json.dumps(document, indent=2, sort_keys=True, allow_nan=True) + "\n").encode())

@@ -73,6 +73,7 @@ def test_report_and_results_agree(tiny_study):
     assert "calibration_s" in results["timings"]
     if results["results"]["fix_selection"] is not None:
         assert results["results"]["fix_selection"]["split_seed"] == [0, 11]
+    assert results["seeds"]["fix_selection_split"] == [0, 11]
 
 
 def test_same_seed_gives_identical_numbers(tiny_study, tmp_path, monkeypatch):
