@@ -13,7 +13,7 @@ from sim.serialize import atomic_write_bytes
 from sim.versions import versions
 
 from . import figures as fig
-from .analysis import analyse
+from .analysis import SPLIT_KEY, analyse
 from .config import StudyConfig
 from .frames import Job, _catalogue, cameras_for, release_renderer, render_size, renderer_for, settled_scene
 from .report import write_report
@@ -110,12 +110,15 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
     def lap(name: str) -> None:
         timings[name] = round(time.perf_counter() - start - sum(timings.values()), 1)
 
-    the_plan = plan(config)
+    the_plan = plan(config, root)
     lap("plan_s")
+    _ = the_plan.fixes  # the in-scene calibration frames, rendered (or read) before every other job
+    lap("calibration_s")
     results = execute(the_plan, root, config.workers, _bar if progress else None)
     lap("render_and_features_s")
     analysis = analyse(config, results, (lambda d, n: _bar(d, n, "fit")) if progress else None)
     lap("classifiers_s")
+    analysis["calibration"] = the_plan.calibration_record()
     figures = {
         "table1": fig.table_one_chart(analysis, out / "table1.png"),
         "confusion_s1": fig.confusion_chart(analysis, "scenario1", out / "confusion_scenario1.png"),
@@ -123,6 +126,7 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
         "waterfall": fig.waterfall_chart(analysis, out / "gap_waterfall.png"),
         "fixes": fig.fixes_chart(analysis, out / "fixes.png"),
         "sensors": fig.sensors_chart(sample_frames(config, root), out / "sensors.png"),
+        "calibration": fig.calibration_chart(the_plan.calibration.frames, out / "calibration.png"),
     }
     if (chart := fig.shapley_chart(analysis, out / "shapley.png")) is not None:
         figures["shapley"] = chart
@@ -135,7 +139,8 @@ def run_study(config: StudyConfig, out: str | Path, ycb_root: str | Path | None 
             "versions": versions(), "ycb_root": root}
     document = {"config": config.to_dict(), "results": analysis, "figures": figures, **meta,
                 "model": model_dir.name,
-                "seeds": {"master": config.seed, "learning": [config.seed + s for s in range(config.seeds)]},
+                "seeds": {"master": config.seed, "learning": [config.seed + s for s in range(config.seeds)],
+                          "fix_selection_split": [config.seed, SPLIT_KEY]},
                 "elapsed_s": round(time.perf_counter() - start, 1), "timings": timings}
     atomic_write_bytes(out / "results.json",
                        (json.dumps(document, indent=2, sort_keys=True, allow_nan=True) + "\n").encode())
