@@ -14,6 +14,11 @@ a fixed box 0.5-1.5 m in front of the camera: the authors' rig only), ``authors`
 values of their code. A detection far from every training sample of the model is labelled
 ``unknown`` (`recognition.novelty`).
 
+Each frame's recognition runs with the BLAS and OpenMP pools capped at one thread
+(`one_thread`): on arrays of a frame's size their threads only contend, and on a loaded
+machine multi-threaded BLAS made ``cluster`` and ``crop_rotate`` take 1-2 s a frame
+instead of a few milliseconds (issue 12).
+
 ``--train FEATURES.npz --classifier NAME --out MODEL_DIR`` instead trains a model from
 features (arrays ``X`` (n, 15) and ``y`` (n,)) and saves it for ``--model``.
 """
@@ -38,6 +43,13 @@ PALETTE = np.array(
 
 
 PRESETS = ("real", "paper", "authors")
+
+
+def one_thread():
+    """Context manager capping the BLAS and OpenMP thread pools at one thread (module notes)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
 
 
 def register(subparsers) -> None:
@@ -265,9 +277,10 @@ def _recognise_one(rgb, depth, K, pose, params, model, extractor, args, out_dir:
     from recognition import recognize, score_segmentation
 
     timings: dict = {}
-    dets = recognize(rgb, depth, K, model=model, segmentation=params, extractor=extractor,
-                     camera_pose=pose, depth_units_per_metre=units, seed=args.seed,
-                     timings=timings)
+    with one_thread():
+        dets = recognize(rgb, depth, K, model=model, segmentation=params, extractor=extractor,
+                         camera_pose=pose, depth_units_per_metre=units, seed=args.seed,
+                         timings=timings)
     out = {
         "detections": [d.to_dict() for d in dets],
         "preset": args.preset,

@@ -235,3 +235,33 @@ def test_paper_masks_unchanged_by_the_real_preset_code(five_object_frame, synth_
     b = segment(f.rgb, f.depth, f.K, dataclasses.replace(synth_params, table_candidates=1,
                                                            workspace_margin=0.5), seed=0)
     assert [o.mask.sum() for o in a.objects] == [o.mask.sum() for o in b.objects]
+
+
+def test_cli_recognition_runs_with_one_blas_thread(tmp_path, monkeypatch):
+    """Every frame's recognition runs with the BLAS/OpenMP pools at one thread (issue 12)."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import recognition
+
+    seen = []
+    real = recognition.recognize
+
+    def spy(*a, **k):
+        seen.append({p["filepath"]: p["num_threads"] for p in threadpool_info()})
+        return real(*a, **k)
+
+    monkeypatch.setattr(recognition, "recognize", spy)
+    rng = np.random.default_rng(6)
+    frames = [synthetic_frame(random_scene(rng, 3), noise_m=0.001, seed=i) for i in range(2)]
+    _tum_folder(tmp_path / "tum", frames)
+    K = frames[0].K
+    parser = argparse.ArgumentParser()
+    cmd.register(parser.add_subparsers())
+    args = parser.parse_args(["recognize", "--frames", str(tmp_path / "tum"), "--intrinsics",
+                              f"{K[0, 0]},{K[1, 1]},{K[0, 2]},{K[1, 2]}", "--fast",
+                              "--out", str(tmp_path / "o")])
+    with threadpool_limits(limits=2):  # what a 2-core machine gives by default
+        assert args.func(args) == 0
+        after = {p["filepath"]: p["num_threads"] for p in threadpool_info()}
+    assert len(seen) == 2 and all(seen) and all(set(s.values()) == {1} for s in seen)
+    assert set(after.values()) == {2}  # and the caller's limits are back afterwards
