@@ -8,6 +8,10 @@ Each fitter draws ``trials`` minimal samples at once, scores every hypothesis wi
 truncated quadratic loss ``sum(min(d^2, t^2))`` on at most ``score_points`` points (all of them
 by default in the paper-faithful settings), keeps the cheapest, refines it by least squares on
 its inliers and reports the inlier share on all points.
+
+With ``compiled=True`` the hypotheses of each batch are built and scored by the numba
+kernels of `recognition.msac_compiled` instead (the same samples from the same Generator;
+losses equal to the last bits, see that module): the fast preset's choice.
 """
 
 from __future__ import annotations
@@ -86,6 +90,10 @@ def required_trials(inlier_share: float, sample_size: int, confidence: float) ->
     return float(np.log(1.0 - confidence) / np.log(1.0 - good))
 
 
+def _batch_size(trials: int, n_pts: int) -> int:
+    return max(1, min(trials, 64, _CHUNK // max(1, n_pts)))
+
+
 def _search(draw, dist_fn, sample_size, pts, threshold, trials, confidence, rng):
     """Draw hypotheses in batches, keep the one of least truncated loss on ``pts``.
 
@@ -94,7 +102,7 @@ def _search(draw, dist_fn, sample_size, pts, threshold, trials, confidence, rng)
     sample at that confidence given the best inlier share so far (the usual adaptive
     RANSAC rule, as MATLAB's fitters apply); ``trials`` is the maximum.
     """
-    batch = max(1, min(trials, 64, _CHUNK // max(1, len(pts))))
+    batch = _batch_size(trials, len(pts))
     done, need = 0, float(trials)
     best, best_cost = None, np.inf
     while done < min(trials, need):
@@ -113,6 +121,37 @@ def _search(draw, dist_fn, sample_size, pts, threshold, trials, confidence, rng)
                 share = float((dist[i] <= threshold).mean())
                 need = required_trials(share, sample_size, confidence)
     return best
+
+
+def _search_compiled(sample, kernel, sample_size, pts, threshold, trials, confidence, rng):
+    """`_search` with each batch scored by a compiled kernel.
+
+    ``sample(rng, n)`` draws the (n, sample_size) sample indices exactly as the numpy
+    ``draw`` does; ``kernel(idx)`` returns (found, loss, *params, inlier count on ``pts``).
+    """
+    batch = _batch_size(trials, len(pts))
+    done, need = 0, float(trials)
+    best, best_cost = None, np.inf
+    while done < min(trials, need):
+        n = int(min(batch, trials - done))
+        found, cost, *params, count = kernel(sample(rng, n))
+        done += n
+        if found and cost < best_cost:
+            best_cost, best = float(cost), tuple(params)
+            if confidence is not None:
+                need = required_trials(count / len(pts), sample_size, confidence)
+    return best
+
+
+def _prior_arrays(reference, perpendicular_to, max_angle_deg):
+    """(ref, perp, cos_tol, sin_tol) for `msac_compiled.plane_batch` ((0,) arrays: none)."""
+    none = np.zeros(0)
+    if max_angle_deg is None:
+        return none, none, 0.0, 0.0
+    tol = np.deg2rad(max_angle_deg)
+    unit = [none if v is None else np.asarray(v, float) / np.linalg.norm(v)
+            for v in (reference, perpendicular_to)]
+    return unit[0], unit[1], float(np.cos(tol)), float(np.sin(tol))
 
 
 # ----------------------------------------------------------------------------- planes
@@ -141,6 +180,7 @@ def fit_plane(
     perpendicular_to: np.ndarray | None = None,
     score_points: int | None = None,
     confidence: float | None = None,
+    compiled: bool = False,
 ) -> PlaneModel | None:
     """MSAC plane; optionally with its normal within ``max_angle_deg`` of ``reference``.
 
@@ -155,6 +195,7 @@ def fit_plane(
         perpendicular to this direction (a vertical plane when it is the up axis).
     score_points : score hypotheses on a random subset of this many points (None: all).
     confidence : stop early at this confidence (see `required_trials`); None: all trials.
+    compiled : score the hypotheses with `recognition.msac_compiled` (module notes).
 
     Returns
     -------
@@ -178,7 +219,17 @@ def fit_plane(
         return n, -np.einsum("ij,ij->i", n, a)
 
     pts = _score_points(points, score_points, rng)
-    best = _search(draw, plane_distances, 3, pts, threshold, trials, confidence, rng)
+    if compiled:
+        from .msac_compiled import plane_batch
+
+        prior = _prior_arrays(reference, perpendicular_to, max_angle_deg)
+        best = _search_compiled(
+            lambda rng, k: rng.integers(0, len(points), size=(k, 3)),
+            lambda idx: plane_batch(points, idx, pts, threshold, *prior),
+            3, pts, threshold, trials, confidence, rng,
+        )
+    else:
+        best = _search(draw, plane_distances, 3, pts, threshold, trials, confidence, rng)
     if best is None:
         return None
     normal, offset = best[0], float(best[1])
@@ -279,11 +330,12 @@ def fit_sphere(
     confidence: float | None = None,
     refine_scales: tuple = (1.0, 1.0, 0.5, 0.5),
     refine_iterations: int = 3,
+    compiled: bool = False,
 ) -> SphereModel | None:
     """MSAC sphere from 4-point samples; None when no valid hypothesis exists.
 
     ``max_radius`` rejects hypotheses larger than that (metres) before scoring;
-    ``score_points`` and ``confidence`` as in `fit_plane`.
+    ``score_points``, ``confidence`` and ``compiled`` as in `fit_plane`.
     """
     points = np.asarray(points, dtype=np.float64)
     if len(points) < 4:
@@ -299,7 +351,17 @@ def fit_sphere(
         return c, r
 
     pts = _score_points(p0, score_points, rng)
-    best = _search(draw, sphere_distances, 4, pts, threshold, trials, confidence, rng)
+    if compiled:
+        from .msac_compiled import sphere_batch
+
+        rmax = -1.0 if max_radius is None else float(max_radius)
+        best = _search_compiled(
+            lambda rng, k: rng.integers(0, len(p0), size=(k, 4)),
+            lambda idx: sphere_batch(p0, idx, pts, threshold, rmax),
+            4, pts, threshold, trials, confidence, rng,
+        )
+    else:
+        best = _search(draw, sphere_distances, 4, pts, threshold, trials, confidence, rng)
     if best is None:
         return None
     c, r = _sphere_refine(p0, best[0], float(best[1]), threshold, refine_scales,
@@ -407,6 +469,7 @@ def fit_cylinder(
     confidence: float | None = None,
     refine_scales: tuple = (1.0, 1.0, 0.5, 0.5),
     refine_iterations: int = 3,
+    compiled: bool = False,
 ) -> CylinderModel | None:
     """MSAC cylinder from pairs of oriented points (points + estimated surface normals).
 
@@ -415,7 +478,7 @@ def fit_cylinder(
     points, normals : (N, 3) metres and unit normals (see `estimate_normals`).
     threshold : inlier distance, metres.
     max_radius : reject hypotheses with a larger radius (metres) before scoring.
-    score_points, confidence : as in `fit_plane`.
+    score_points, confidence, compiled : as in `fit_plane`.
     """
     points = np.asarray(points, dtype=np.float64)
     if len(points) < 6:
@@ -434,7 +497,17 @@ def fit_cylinder(
         return base[ok], axis[ok], r[ok]
 
     pts = _score_points(p0, score_points, rng)
-    best = _search(draw, cylinder_distances, 2, pts, threshold, trials, confidence, rng)
+    if compiled:
+        from .msac_compiled import cylinder_batch
+
+        rmax = -1.0 if max_radius is None else float(max_radius)
+        best = _search_compiled(
+            lambda rng, k: rng.integers(0, len(p0), size=(k, 2)),
+            lambda idx: cylinder_batch(p0, normals, idx, pts, threshold, rmax),
+            2, pts, threshold, trials, confidence, rng,
+        )
+    else:
+        best = _search(draw, cylinder_distances, 2, pts, threshold, trials, confidence, rng)
     if best is None:
         return None
     b, a, rad = _cylinder_refine(p0, best[0], best[1], float(best[2]), threshold,

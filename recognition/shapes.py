@@ -65,6 +65,9 @@ class ShapeParams:
     none_score : score reported for "none": "best" (the best quality, chosen) or "one" (code).
     floor : "table" (the floor of prisms and upright cylinders is y = ``floor_height`` when
         given, chosen) or "lowest" (the lowest point, code).
+    compiled_search : score the MSAC hypotheses with the numba kernels of
+        `recognition.msac_compiled` (same samples; losses equal to the last bits, so a
+        near-tie can go the other way): the fast mode's choice; False keeps numpy's scorer.
     """
 
     cylinder_threshold: float = 0.0075
@@ -84,6 +87,7 @@ class ShapeParams:
     refine_iterations: int = 3
     none_score: str = "best"
     floor: str = "table"
+    compiled_search: bool = False
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad parameter."""
@@ -101,8 +105,10 @@ class ShapeParams:
 
     @classmethod
     def fast(cls, **overrides) -> ShapeParams:
-        """Fast mode: at most 128 samples, two refinement passes of 2 iterations."""
-        base = dict(trials=128, refine_scales=(1.0, 0.5), refine_iterations=2)
+        """Fast mode: at most 128 samples, two refinement passes of 2 iterations, the
+        compiled MSAC scorer."""
+        base = dict(trials=128, refine_scales=(1.0, 0.5), refine_iterations=2,
+                    compiled_search=True)
         return cls(**{**base, **overrides})
 
     def to_dict(self) -> dict:
@@ -192,6 +198,7 @@ def fit_prism(
         max_angle_deg=p.front_max_angle_deg,
         confidence=p.confidence,
         score_points=p.score_points,
+        compiled=p.compiled_search,
     )
     y = points[:, 1]
     top_sel = y >= y.min() + (2.0 / 3.0) * (y.max() - y.min())
@@ -204,6 +211,7 @@ def fit_prism(
         max_angle_deg=p.top_max_angle_deg,
         confidence=p.confidence,
         score_points=p.score_points,
+        compiled=p.compiled_search,
     )
     if front is None:
         return None
@@ -321,6 +329,7 @@ def fit_shapes(
     common = dict(
         trials=p.trials, max_radius=rmax, score_points=p.score_points, confidence=p.confidence,
         refine_scales=p.refine_scales, refine_iterations=p.refine_iterations,
+        compiled=p.compiled_search,
     )
     normals = estimate_normals(points, p.normals_k)
     cyl = fit_cylinder(points, normals, p.cylinder_threshold, rng=rng, **common)

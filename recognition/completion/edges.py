@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .boxes import object_slices
+
 __all__ = ["refine_edges"]
 
 
@@ -26,7 +28,7 @@ def refine_edges(lab_img: np.ndarray, rgb: np.ndarray, p) -> None:
     if r <= 0:
         return
     win = 4 * r + 1
-    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):  # one per object
+    for k, sl in enumerate(object_slices(lab_img), start=1):  # one per object
         if sl is None:
             continue
         box = tuple(slice(max(a.start - 3 * r, 0), min(a.stop + 3 * r, n))
@@ -39,22 +41,30 @@ def refine_edges(lab_img: np.ndarray, rgb: np.ndarray, p) -> None:
         band = grown & ~core & ((lab == 0) | mask)
         if not core.any() or not out.any() or not band.any():
             continue
-        d_in, d_out = _local_distances(rgb[box][..., :3].astype(np.float32), (core, out), win)
-        take = band & (d_in + p.mask_refine_margin < d_out)
-        drop = band & mask & (d_out + p.mask_refine_margin < d_in)
-        lab[take & (lab == 0)] = k
-        lab[drop] = 0
+        col = rgb[box][..., :3].astype(np.float32)
+        r_b, c_b = np.nonzero(band)  # only the band's pixels can change
+        d_in, d_out = _local_distances(col, (core, out), win, (r_b, c_b))
+        take = d_in + p.mask_refine_margin < d_out
+        drop = mask[r_b, c_b] & (d_out + p.mask_refine_margin < d_in)
+        take &= lab[r_b, c_b] == 0
+        lab[r_b[take], c_b[take]] = k
+        lab[r_b[drop], c_b[drop]] = 0
 
 
-def _local_distances(col: np.ndarray, sels, win: int) -> list[np.ndarray]:
+def _local_distances(col: np.ndarray, sels, win: int, at=None) -> list[np.ndarray]:
     """For each (H, W) bool selection of ``sels``: the RGB distance of each pixel of ``col``
     (H, W, 3) from the mean colour of the selected pixels in the ``win``-square window
-    around it (inf where the window holds none). One filter pass for all selections."""
+    around it (inf where the window holds none). One filter pass for all selections.
+
+    ``at`` : optional (rows, cols) index arrays: the distances of those pixels only, (K,)
+    each (the same values as the full (H, W) result there)."""
     from scipy import ndimage
 
     stack = np.concatenate([np.concatenate([m[..., None], col * m[..., None]], axis=-1)
                             for m in sels], axis=-1).astype(np.float32)
     sums = ndimage.uniform_filter(stack, size=(win, win, 1), mode="constant")
+    if at is not None:
+        sums, col = sums[at], col[at]
     out = []
     for i in range(len(sels)):
         n, total = sums[..., 4 * i], sums[..., 4 * i + 1: 4 * i + 4]

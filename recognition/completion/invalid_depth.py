@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .boxes import object_slices
+
 __all__ = ["fill_invalid"]
 
 
@@ -22,7 +24,7 @@ def fill_invalid(lab_img: np.ndarray, invalid: np.ndarray, rgb: np.ndarray, p) -
     """
     from scipy import ndimage
 
-    for k, sl in enumerate(ndimage.find_objects(lab_img), start=1):
+    for k, sl in enumerate(object_slices(lab_img), start=1):
         if sl is None or not invalid[sl].any():  # nothing to fill (skipped: no change)
             continue
         sub = lab_img[sl]

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..grid import cell_labels
+from .boxes import object_slices
 from .merging import merge_into
 
 __all__ = ["Circle", "fit_circle", "same_rim", "rim_groups", "merge_rims"]
@@ -182,7 +183,7 @@ def merge_rims(parts, lab_img, obj_grid, groups, recovered, origin, pix, p):
     from scipy import ndimage
 
     gap = max(1, int(round(p.mask_rim_gap_px * lab_img.shape[1] / 640.0)))
-    slices = ndimage.find_objects(lab_img)
+    slices = object_slices(lab_img)
     near: dict[int, np.ndarray] = {}  # object index -> the object numbers its mask touches
 
     def touching(i):

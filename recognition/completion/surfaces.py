@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..cloud import camera_points
+from .boxes import labelled_box
 from .merging import merge_into, root_of
 
 __all__ = ["join_surfaces"]
@@ -24,12 +25,16 @@ def join_surfaces(lab_img, obj_grid, groups, recovered, pix, p):
     """
     w = lab_img.shape[1]
     flat = lab_img.ravel()
-    on = (lab_img > 0) & ~pix.invalid
+    box = labelled_box(lab_img)  # both pixels of a pair are in a mask: inside this box
+    if box is None:
+        return obj_grid
+    lab = lab_img[box]
+    on = (lab > 0) & ~pix.invalid[box]
     a_all, b_all = [], []
     for off, (sa, sb) in ((1, (np.s_[:, :-1], np.s_[:, 1:])), (w, (np.s_[:-1], np.s_[1:]))):
-        meet = on[sa] & on[sb] & (lab_img[sa] != lab_img[sb])  # neighbours in two masks
+        meet = on[sa] & on[sb] & (lab[sa] != lab[sb])  # neighbours in two masks
         r, c = np.nonzero(meet)
-        a = r * w + c
+        a = (r + box[0].start) * w + (c + box[1].start)
         a_all.append(a)
         b_all.append(a + off)
     a, b = np.concatenate(a_all), np.concatenate(b_all)

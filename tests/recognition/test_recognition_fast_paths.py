@@ -1,0 +1,248 @@
+"""The fast preset's compiled MSAC scorer and mask completion's cropped label scans, each
+against the numpy / full-frame code it replaces (issue 12: the fast pipeline's 33 ms)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from benchmarks.bench.recognition.clouds import box_cloud, cylinder_cloud, sphere_cloud
+from recognition import FeatureExtractor, SegmentationParams, recognize
+from recognition.cloud import camera_points
+from recognition.completion import surfaces
+from recognition.completion.boxes import labelled_box, object_slices
+from recognition.msac import estimate_normals, fit_cylinder, fit_plane, fit_sphere
+from recognition.msac_compiled import cylinder_batch, plane_batch, sphere_batch
+from recognition.shapes import ShapeParams, fit_shapes
+
+
+def _noisy(rng, n):
+    """Half on a surface (plane, sphere or cylinder by ``n % 3``), half scattered, metres."""
+    pts = rng.normal(size=(n, 3)) * 0.05
+    m = n // 2
+    if n % 3 == 0:
+        pts[:m, 2] = 0.001 * rng.normal(size=m)
+    elif n % 3 == 1:
+        v = rng.normal(size=(m, 3))
+        pts[:m] = 0.04 * v / np.linalg.norm(v, axis=1, keepdims=True)
+    else:
+        a = rng.uniform(0, 2 * np.pi, m)
+        pts[:m] = np.c_[0.03 * np.cos(a), rng.uniform(-0.05, 0.05, m), 0.03 * np.sin(a)]
+    return pts
+
+
+def _same_model(a, b):
+    assert (a is None) == (b is None)
+    if a is None:
+        return
+    assert np.array_equal(a.inliers, b.inliers)
+    for name in ("normal", "offset", "centre", "radius", "point", "axis"):
+        if hasattr(a, name):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("confidence", [None, 0.99])
+def test_compiled_fits_equal_the_numpy_fits(seed, confidence):
+    rng = np.random.default_rng(100 + seed)
+    pts = _noisy(rng, int(rng.integers(60, 400)))
+    nrm = estimate_normals(pts)
+    up = np.array([0.0, 1.0, 0.0])
+    fits = [
+        lambda c, r: fit_plane(pts, 0.005, 128, r, confidence=confidence, compiled=c),
+        lambda c, r: fit_plane(pts, 0.005, 128, r, reference=np.array([0, 0, 2.0]),
+                               max_angle_deg=20, confidence=confidence, compiled=c),
+        lambda c, r: fit_plane(pts, 0.005, 128, r, perpendicular_to=up, max_angle_deg=10,
+                               confidence=confidence, score_points=50, compiled=c),
+        lambda c, r: fit_sphere(pts, 0.005, 128, r, max_radius=0.1, confidence=confidence,
+                                compiled=c),
+        lambda c, r: fit_cylinder(pts, nrm, 0.0075, 128, r, max_radius=0.1,
+                                  confidence=confidence, compiled=c),
+    ]
+    for fit in fits:
+        _same_model(fit(False, np.random.default_rng(seed)), fit(True, np.random.default_rng(seed)))
+
+
+def test_compiled_batches_score_as_the_numpy_distances():
+    """Each kernel's best hypothesis, loss and inlier count against numpy on one batch."""
+    from recognition import msac
+
+    rng = np.random.default_rng(7)
+    pts = _noisy(rng, 301)
+    nrm = estimate_normals(pts)
+    t = 0.005
+    idx = rng.integers(0, len(pts), size=(64, 3))
+    found, cost, n, d, count = plane_batch(pts, idx, pts, t, np.zeros(0), np.zeros(0), 0.0, 0.0)
+    a, b, c = pts[idx[:, 0]], pts[idx[:, 1]], pts[idx[:, 2]]
+    normals = np.cross(b - a, c - a)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    offsets = -np.einsum("ij,ij->i", normals, a)
+    dist = msac.plane_distances(pts, normals, offsets)
+    loss = msac.truncated_loss(dist, t)
+    i = int(np.argmin(loss))
+    assert found and cost == pytest.approx(loss[i], rel=1e-12)
+    np.testing.assert_allclose(np.r_[n, d], np.r_[normals[i], offsets[i]], atol=1e-15)
+    assert count == int((dist[i] <= t).sum())
+    idx4 = rng.integers(0, len(pts), size=(64, 4))
+    found, cost, centre, r, count = sphere_batch(pts, idx4, pts, t, -1.0)
+    cs, rs = msac._sphere_from_samples(pts[idx4])
+    loss = msac.truncated_loss(msac.sphere_distances(pts, cs, rs), t)
+    i = int(np.argmin(loss))
+    assert found and cost == pytest.approx(loss[i], rel=1e-12)
+    np.testing.assert_allclose(np.r_[centre, r], np.r_[cs[i], rs[i]], atol=1e-12)
+    idx2 = rng.integers(0, len(pts), size=(64, 2))
+    found, cost, base, axis, r, count = cylinder_batch(pts, nrm, idx2, pts, t, -1.0)
+    bs, ax, rr, ok = msac._cylinders_from_oriented_pairs(pts[idx2[:, 0]], nrm[idx2[:, 0]],
+                                                        pts[idx2[:, 1]], nrm[idx2[:, 1]])
+    bs, ax, rr = bs[ok], ax[ok], rr[ok]
+    loss = msac.truncated_loss(msac.cylinder_distances(pts, bs, ax, rr), t)
+    i = int(np.argmin(loss))
+    assert found and cost == pytest.approx(loss[i], rel=1e-12)
+    np.testing.assert_allclose(np.r_[base, axis, r], np.r_[bs[i], ax[i], rr[i]], atol=1e-12)
+    # no valid hypothesis: all samples degenerate (one point repeated)
+    same = np.zeros((8, 3), dtype=np.int64)
+    assert not plane_batch(pts, same, pts, t, np.zeros(0), np.zeros(0), 0.0, 0.0)[0]
+
+
+@pytest.mark.parametrize("cloud", [cylinder_cloud, sphere_cloud, box_cloud])
+def test_fast_shape_features_unchanged_by_the_compiled_scorer(cloud):
+    pts = cloud(np.random.default_rng(4))[::4]
+    fast = ShapeParams.fast()
+    assert fast.compiled_search and not ShapeParams().compiled_search
+    a = fit_shapes(pts, fast, floor_height=0.0, seed=3).features
+    b = fit_shapes(pts, ShapeParams.fast(compiled_search=False), floor_height=0.0, seed=3).features
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+
+
+def test_object_slices_equal_find_objects():
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        lab = np.zeros((48, 64), dtype=np.int64)
+        for k in rng.choice(np.arange(1, 9), size=int(rng.integers(0, 6)), replace=False):
+            r, c = rng.integers(0, 40), rng.integers(0, 56)
+            lab[r: r + rng.integers(1, 9), c: c + rng.integers(1, 9)] = k
+        assert object_slices(lab) == ndimage.find_objects(lab)
+    assert labelled_box(np.zeros((4, 4), int)) is None and object_slices(np.zeros((4, 4), int)) == []
+
+
+def _join_surfaces_full_frame(lab_img, obj_grid, groups, recovered, pix, p):
+    """The full-frame version `join_surfaces` had before it scanned only the masks' box."""
+    w = lab_img.shape[1]
+    flat = lab_img.ravel()
+    on = (lab_img > 0) & ~pix.invalid
+    a_all, b_all = [], []
+    for off, (sa, sb) in ((1, (np.s_[:, :-1], np.s_[:, 1:])), (w, (np.s_[:-1], np.s_[1:]))):
+        meet = on[sa] & on[sb] & (lab_img[sa] != lab_img[sb])
+        r, c = np.nonzero(meet)
+        a_all.append(r * w + c)
+        b_all.append(r * w + c + off)
+    a, b = np.concatenate(a_all), np.concatenate(b_all)
+    if not len(a):
+        return obj_grid
+    d = np.linalg.norm(camera_points(pix.depth, pix.K, a) - camera_points(pix.depth, pix.K, b),
+                       axis=1)
+    close = d < p.mask_join_dist
+    la, lb = flat[a[close]], flat[b[close]]
+    pairs, counts = np.unique(np.c_[np.minimum(la, lb), np.maximum(la, lb)], axis=0,
+                              return_counts=True)
+    root = np.arange(len(groups) + len(recovered) + 1)
+    for x, y in pairs[counts >= p.mask_join_pairs]:
+        first, m = sorted((surfaces.root_of(root, x), surfaces.root_of(root, y)))
+        if first != m:
+            obj_grid = surfaces.merge_into(first - 1, m - 1, lab_img, obj_grid, groups,
+                                           recovered)
+            root[m] = first
+    return obj_grid
+
+
+def test_join_surfaces_on_the_box_equals_the_full_frame(five_object_frame, synth_params,
+                                                        monkeypatch):
+    """Every call of step 7 in recognising frames (boxes cut into faces by the denoise,
+    so merges happen) gives the masks and grid of the full-frame scan."""
+    calls = []
+    real = surfaces.join_surfaces
+
+    def both(lab_img, obj_grid, groups, recovered, pix, p):
+        ref = [lab_img.copy(), obj_grid.copy(), [None if g is None else list(g) for g in groups],
+               list(recovered)]
+        want = _join_surfaces_full_frame(*ref, pix, p)
+        got = real(lab_img, obj_grid, groups, recovered, pix, p)
+        calls.append(np.array_equal(got, want) and np.array_equal(lab_img, ref[0])
+                     and groups == ref[2] and recovered == ref[3])
+        return got
+
+    import recognition.completion as completion
+
+    monkeypatch.setattr(completion, "join_surfaces", both)
+    from benchmarks.bench.recognition.synthetic import random_scene, synthetic_frame
+
+    frames = [five_object_frame] + [
+        synthetic_frame(random_scene(np.random.default_rng(s), 5), noise_m=0.002, seed=s)
+        for s in (11, 12)]
+    for fr in frames:
+        for params in (synth_params, SegmentationParams.fast(box_centre=synth_params.box_centre,
+                                                             box_size=synth_params.box_size)):
+            recognize(fr.rgb, fr.depth, fr.K, segmentation=params,
+                      extractor=FeatureExtractor.fast())
+    assert len(calls) == 6 and all(calls)
+
+
+def test_join_surfaces_merges_as_the_full_frame_scan():
+    """Two masks on one flat surface (merged), a third across a depth jump (kept apart)."""
+    from types import SimpleNamespace
+
+    from recognition.segmentation import SegmentationParams as SP
+
+    h, w = 120, 160
+    depth = np.full((h, w), 1.0, np.float32)
+    lab = np.zeros((h, w), np.int64)
+    lab[40:70, 30:60], lab[40:70, 60:90], lab[40:70, 90:120] = 1, 2, 3
+    depth[40:70, 90:120] = 1.2  # 20 cm behind: no pair within 1 cm
+    invalid = np.zeros((h, w), bool)
+    invalid[50:52, 55:65] = True
+    pix = SimpleNamespace(depth=depth, K=np.array([[200.0, 0, 80], [0, 200.0, 60], [0, 0, 1]]),
+                          invalid=invalid)
+    grid = np.array([[1, 2, 3, 0]])
+    p = SP()
+    out = []
+    for fn in (surfaces.join_surfaces, _join_surfaces_full_frame):
+        lab_c, groups, rec = lab.copy(), [[1], [2], [3]], []
+        out.append((fn(lab_c, grid.copy(), groups, rec, pix, p), lab_c, groups))
+    (g1, l1, gr1), (g2, l2, gr2) = out
+    assert gr1 == gr2 == [[1, 2], None, [3]]
+    assert np.array_equal(g1, g2) and np.array_equal(l1, l2) and set(np.unique(l1)) == {0, 1, 3}
+
+
+def test_in_hull_equals_the_triangulation_everywhere():
+    """Random footprints; points scattered, on cell edges and corners, and just outside."""
+    from recognition.completion.floors import _in_hull, _in_hull_reference
+
+    rng = np.random.default_rng(5)
+    cell = 0.01
+    for trial in range(40):
+        origin = rng.integers(-30, 30, size=2)
+        blob = rng.random((8, 8)) < rng.uniform(0.1, 0.7)
+        cells = np.argwhere(ndimage.binary_dilation(blob) if trial % 2 else blob)
+        if not len(cells):
+            continue
+        span = (np.array([[-2, -2]]) + rng.random((400, 2)) * 12 + origin) * cell
+        grid_pts = (rng.integers(-1, 10, size=(200, 2)) + origin
+                    + rng.choice([0.0, 0.5, 1e-9, -1e-9], size=(200, 2))) * cell
+        xz = np.vstack([span, grid_pts])
+        np.testing.assert_array_equal(_in_hull(xz, cells, origin, cell),
+                                      _in_hull_reference(xz, cells, origin, cell))
+
+
+def test_local_distances_at_pixels_equal_the_full_image():
+    from recognition.completion.edges import _local_distances
+
+    rng = np.random.default_rng(2)
+    col = rng.uniform(0, 255, (40, 50, 3)).astype(np.float32)
+    sels = (rng.random((40, 50)) < 0.3, rng.random((40, 50)) < 0.05)
+    at = np.nonzero(rng.random((40, 50)) < 0.2)
+    full = _local_distances(col, sels, 9)
+    part = _local_distances(col, sels, 9, at)
+    for f, q in zip(full, part, strict=True):
+        np.testing.assert_array_equal(f[at], q)
+    assert np.isinf(full[1]).any() and np.isfinite(full[1]).any()
