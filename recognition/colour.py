@@ -19,6 +19,7 @@ statistics of the pixels they are given (a whole image, or one object's colours)
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -104,7 +105,8 @@ def kmeans(x: np.ndarray, k: int, *, seed: int = 0, n_init: int = 1, max_iter: i
     """Lloyd's k-means with k-means++ seeding (Arthur and Vassilvitskii 2007), vectorised.
 
     Hand-written because scikit-learn's KMeans spends tens of milliseconds per call on
-    thread start-up for inputs of a few thousand colours; this takes well under one.
+    thread start-up for inputs of a few thousand colours; this takes well under one. The
+    seeding draws from the Generator in numpy; the iterations are compiled (`_lloyd`).
 
     Returns
     -------
@@ -119,23 +121,76 @@ def kmeans(x: np.ndarray, k: int, *, seed: int = 0, n_init: int = 1, max_iter: i
             prob = d2 / d2.sum() if d2.sum() > 0 else np.full(len(x), 1.0 / len(x))
             centres = np.vstack([centres, x[rng.choice(len(x), p=prob)]])
             d2 = np.minimum(d2, ((x - centres[-1]) ** 2).sum(1))
-        for _ in range(max_iter):
-            dist = ((x[:, None, :] - centres[None]) ** 2).sum(2)
-            labels = dist.argmin(1)
-            sums = np.stack([np.bincount(labels, weights=x[:, j], minlength=k)
-                             for j in range(x.shape[1])], axis=1)
-            counts = np.bincount(labels, minlength=k)[:, None]
-            new = np.where(counts > 0, sums / np.maximum(counts, 1), centres)
-            if np.allclose(new, centres, rtol=0, atol=1e-9):
-                centres = new
-                break
-            centres = new
+        centres = _lloyd(np.ascontiguousarray(x, dtype=np.float64), centres.astype(np.float64),
+                         int(max_iter))
         dist = ((x[:, None, :] - centres[None]) ** 2).sum(2)
         labels = dist.argmin(1)
         inertia = float(dist[np.arange(len(x)), labels].sum())
         if inertia < best[0]:
             best = (inertia, centres, labels)
     return best[1], best[2]
+
+
+@numba.njit(cache=True)
+def _lloyd(x, centres, max_iter):
+    """Lloyd's iterations from ``centres`` (k, d): assign each point to its nearest centre
+    (the first on ties), move each centre with points to their mean, stop when no centre
+    moves by more than 1e-9 in any coordinate or after ``max_iter`` steps.
+
+    Compiled (numba) because on the ~200 colours of a fast-mode object each numpy step
+    costs more in call overhead than in arithmetic. It is the numpy loop it replaced step
+    for step: the squared distances summed over d in order, the sums over the points in
+    index order (as ``np.bincount``), so the centres are the same to the last bit
+    (`_lloyd_reference`, tested).
+    """
+    n, d = x.shape
+    k = centres.shape[0]
+    labels = np.empty(n, dtype=np.int64)
+    for _ in range(max_iter):
+        for i in range(n):
+            best, arg = np.inf, 0
+            for c in range(k):
+                s = 0.0
+                for j in range(d):
+                    t = x[i, j] - centres[c, j]
+                    s += t * t
+                if s < best:
+                    best, arg = s, c
+            labels[i] = arg
+        sums = np.zeros((k, d))
+        counts = np.zeros(k, dtype=np.int64)
+        for i in range(n):
+            counts[labels[i]] += 1
+            for j in range(d):
+                sums[labels[i], j] += x[i, j]
+        moved = False
+        new = centres.copy()
+        for c in range(k):
+            if counts[c] > 0:
+                for j in range(d):
+                    new[c, j] = sums[c, j] / counts[c]
+                    if not abs(new[c, j] - centres[c, j]) <= 1e-9:
+                        moved = True
+        centres = new
+        if not moved:
+            break
+    return centres
+
+
+def _lloyd_reference(x, centres, max_iter):
+    """The numpy loop `_lloyd` replaces (tests)."""
+    k = len(centres)
+    for _ in range(max_iter):
+        dist = ((x[:, None, :] - centres[None]) ** 2).sum(2)
+        labels = dist.argmin(1)
+        sums = np.stack([np.bincount(labels, weights=x[:, j], minlength=k)
+                         for j in range(x.shape[1])], axis=1)
+        counts = np.bincount(labels, minlength=k)[:, None]
+        new = np.where(counts > 0, sums / np.maximum(counts, 1), centres)
+        if np.allclose(new, centres, rtol=0, atol=1e-9):
+            return new
+        centres = new
+    return centres
 
 
 COLOUR_FEATURE_NAMES = tuple(

@@ -9,9 +9,10 @@ truncated quadratic loss ``sum(min(d^2, t^2))`` on at most ``score_points`` poin
 by default in the paper-faithful settings), keeps the cheapest, refines it by least squares on
 its inliers and reports the inlier share on all points.
 
-With ``compiled=True`` the hypotheses of each batch are built and scored by the numba
-kernels of `recognition.msac_compiled` instead (the same samples from the same Generator;
-losses equal to the last bits, see that module): the fast preset's choice.
+With ``compiled=True`` the hypotheses of each batch are built and scored, and spheres and
+cylinders refined, by the numba kernels of `recognition.msac_compiled` instead (the same
+samples from the same Generator; sums in another order, so results equal to the last bits,
+see that module): the fast preset's choice.
 """
 
 from __future__ import annotations
@@ -364,8 +365,14 @@ def fit_sphere(
         best = _search(draw, sphere_distances, 4, pts, threshold, trials, confidence, rng)
     if best is None:
         return None
-    c, r = _sphere_refine(p0, best[0], float(best[1]), threshold, refine_scales,
-                          refine_iterations)
+    if compiled:
+        from .msac_compiled import sphere_refine
+
+        c, r = sphere_refine(p0, best[0], float(best[1]), threshold,
+                             np.asarray(refine_scales, dtype=np.float64))
+    else:
+        c, r = _sphere_refine(p0, best[0], float(best[1]), threshold, refine_scales,
+                              refine_iterations)
     dist = np.abs(np.linalg.norm(p0 - c, axis=1) - r)
     inl = dist <= threshold
     return SphereModel(c + origin, r, inl, float(inl.mean()))
@@ -510,8 +517,15 @@ def fit_cylinder(
         best = _search(draw, cylinder_distances, 2, pts, threshold, trials, confidence, rng)
     if best is None:
         return None
-    b, a, rad = _cylinder_refine(p0, best[0], best[1], float(best[2]), threshold,
-                                 refine_scales, refine_iterations, normals)
+    if compiled:
+        from .msac_compiled import cylinder_refine
+
+        b, a, rad = cylinder_refine(p0, normals, best[0], best[1], float(best[2]), threshold,
+                                    np.asarray(refine_scales, dtype=np.float64),
+                                    int(refine_iterations))
+    else:
+        b, a, rad = _cylinder_refine(p0, best[0], best[1], float(best[2]), threshold,
+                                     refine_scales, refine_iterations, normals)
     inl = cylinder_distances(p0, b[None], a[None], np.array([rad]))[0] <= threshold
     # express the axis point as the foot of the inlier centroid
     c = p0[inl].mean(0) if inl.any() else b

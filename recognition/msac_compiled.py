@@ -1,4 +1,5 @@
-"""Compiled MSAC hypothesis scoring for planes, spheres and cylinders (numba).
+"""Compiled MSAC hypothesis scoring for planes, spheres and cylinders, and the least-squares
+refinement of spheres and cylinders (numba).
 
 `recognition.msac` builds a batch of hypotheses and scores it with a few numpy calls per
 batch; on the fast mode's 200-point objects and 64-sample batches those calls' fixed
@@ -7,7 +8,8 @@ overhead, not the arithmetic, is most of the cost (issue 12: the fast pipeline's
 `recognition.msac` from its explicit Generator, so a seed gives the same samples), build
 each hypothesis, score it with the truncated quadratic loss ``sum(min(d^2, t^2))`` and
 return the first one of least loss in the batch, as ``numpy.argmin`` picks it, with its
-inlier count.
+inlier count. `sphere_refine` and `cylinder_refine` are the Gauss-Newton refinements of
+`recognition.msac` with the normal equations accumulated point by point.
 
 The arithmetic is the numpy code's formula for formula (the same distance expressions, the
 4x4 sphere systems through LAPACK's ``gesv`` as ``numpy.linalg.solve``), but sums run in
@@ -23,7 +25,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["plane_batch", "sphere_batch", "cylinder_batch"]
+__all__ = ["plane_batch", "sphere_batch", "cylinder_batch", "sphere_refine", "cylinder_refine"]
 
 
 @numba.njit(cache=True)
@@ -197,3 +199,123 @@ def cylinder_batch(points, normals, idx, pts, threshold, max_radius):
             best_b[0], best_b[1], best_b[2] = b0, b1, b2
             best_a[0], best_a[1], best_a[2] = a0, a1, a2
     return found, best_cost, best_b, best_a, best_r, best_count
+
+
+# ----------------------------------------------------------------------------- refinement
+@numba.njit(cache=True)
+def _solve_ridged(JtJ, Jtr):
+    """`recognition.msac._normal_equations` on the accumulated J^T J and J^T r."""
+    m = JtJ.shape[0]
+    tr = 0.0
+    for i in range(m):
+        tr += JtJ[i, i]
+    for i in range(m):
+        JtJ[i, i] += 1e-12 * (tr + 1e-30)
+    try:
+        return np.linalg.solve(JtJ, Jtr)
+    except Exception:  # singular: no step, as the numpy code
+        return np.zeros(m)
+
+
+@numba.njit(cache=True)
+def _accumulate(JtJ, Jtr, row, res):
+    m = row.shape[0]
+    for a in range(m):
+        Jtr[a] += row[a] * res
+        for b in range(m):
+            JtJ[a, b] += row[a] * row[b]
+
+
+@numba.njit(cache=True)
+def sphere_refine(points, c, r, threshold, scales):
+    """`recognition.msac._sphere_refine` compiled: one Gauss-Newton step on the geometric
+    distances of the inliers per band ``scales`` (times ``threshold``); returns (c, |r|)."""
+    c = c.copy()
+    row = np.empty(4)
+    for scale in scales:
+        JtJ = np.zeros((4, 4))
+        Jtr = np.zeros(4)
+        n = 0
+        for j in range(points.shape[0]):
+            d0, d1, d2 = points[j, 0] - c[0], points[j, 1] - c[1], points[j, 2] - c[2]
+            dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            if not abs(dist - r) <= scale * threshold:
+                continue
+            n += 1
+            s = max(dist, 1e-12)
+            row[0], row[1], row[2], row[3] = -d0 / s, -d1 / s, -d2 / s, -1.0
+            _accumulate(JtJ, Jtr, row, -(dist - r))
+        if n < 4:
+            break
+        step = _solve_ridged(JtJ, Jtr)
+        c[0] += step[0]
+        c[1] += step[1]
+        c[2] += step[2]
+        r = r + step[3]
+    return c, abs(r)
+
+
+@numba.njit(cache=True)
+def _perpendicular_basis(a):
+    ax, ay, az = a[0], a[1], a[2]
+    if abs(ax) < 0.9:
+        u0, u1, u2 = 0.0, az, -ay
+    else:
+        u0, u1, u2 = -az, 0.0, ax
+    nu = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    u0, u1, u2 = u0 / nu, u1 / nu, u2 / nu
+    return (np.array([u0, u1, u2]),
+            np.array([ay * u2 - az * u1, az * u0 - ax * u2, ax * u1 - ay * u0]))
+
+
+@numba.njit(cache=True)
+def cylinder_refine(points, normals, base, axis, r, threshold, scales, iterations):
+    """`recognition.msac._cylinder_refine` compiled: per band ``scales`` (times
+    ``threshold``), up to ``iterations`` Gauss-Newton steps (axis tilts, base shifts, radius)
+    on the band's points whose normal is over 60 degrees from the axis; a band with fewer
+    than 6 points ends the refinement. Returns (base, unit axis, |r|)."""
+    base, axis = base.copy(), axis.copy()
+    m = points.shape[0]
+    row = np.empty(5)
+    for scale in scales:
+        # the band, from the distances to the current cylinder (`cylinder_distances`)
+        ab = axis[0] * base[0] + axis[1] * base[1] + axis[2] * base[2]
+        bb = base[0] * base[0] + base[1] * base[1] + base[2] * base[2]
+        sel = np.zeros(m, dtype=np.bool_)
+        n = 0
+        for j in range(m):
+            x, y, z = points[j, 0], points[j, 1], points[j, 2]
+            t = (axis[0] * x + axis[1] * y + axis[2] * z) - ab
+            pp = x * x + y * y + z * z
+            sq = pp - 2.0 * (base[0] * x + base[1] * y + base[2] * z) + bb - t * t
+            d = abs(np.sqrt(max(sq, 0.0)) - r)
+            na = normals[j, 0] * axis[0] + normals[j, 1] * axis[1] + normals[j, 2] * axis[2]
+            if d <= scale * threshold and abs(na) < 0.5:
+                sel[j] = True
+                n += 1
+        if n < 6:
+            break
+        for _ in range(iterations):
+            u, v = _perpendicular_basis(axis)
+            JtJ = np.zeros((5, 5))
+            Jtr = np.zeros(5)
+            for j in range(m):
+                if not sel[j]:
+                    continue
+                q0, q1, q2 = points[j, 0] - base[0], points[j, 1] - base[1], points[j, 2] - base[2]
+                qu = q0 * u[0] + q1 * u[1] + q2 * u[2]
+                qv = q0 * v[0] + q1 * v[1] + q2 * v[2]
+                qa = q0 * axis[0] + q1 * axis[1] + q2 * axis[2]
+                d = max(np.hypot(qu, qv), 1e-12)
+                cu, cv = qu / d, qv / d
+                row[0], row[1], row[2], row[3], row[4] = -qa * cu, -qa * cv, -cu, -cv, -1.0
+                _accumulate(JtJ, Jtr, row, -(d - r))
+            step = _solve_ridged(JtJ, Jtr)
+            axis = axis + step[0] * u + step[1] * v
+            axis /= np.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+            base = base + step[2] * u + step[3] * v
+            r = r + step[4]
+            if np.abs(step).max() < 1e-6:
+                break
+        r = abs(r)
+    return base, axis, r

@@ -246,3 +246,18 @@ def test_local_distances_at_pixels_equal_the_full_image():
     for f, q in zip(full, part, strict=True):
         np.testing.assert_array_equal(f[at], q)
     assert np.isinf(full[1]).any() and np.isfinite(full[1]).any()
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_compiled_lloyd_equals_the_numpy_loop_bit_for_bit(seed):
+    from recognition.colour import _lloyd, _lloyd_reference, kmeans
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 400))
+    x = np.round(rng.uniform(0, 255, (n, 3)) * rng.choice([1, 0.1, 0.01]), 1)
+    start = x[rng.choice(n, 3, replace=False)]
+    for iters in (1, 3, 100):
+        np.testing.assert_array_equal(_lloyd(x, start.copy(), iters),
+                                      _lloyd_reference(x, start.copy(), iters))
+    centres, labels = kmeans(x, 3, seed=seed, n_init=2)
+    assert centres.shape == (3, 3) and np.bincount(labels, minlength=3).sum() == n
