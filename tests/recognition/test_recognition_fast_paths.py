@@ -243,7 +243,15 @@ def test_local_distances_at_pixels_equal_the_full_image():
     at = np.nonzero(rng.random((40, 50)) < 0.2)
     full = _local_distances(col, sels, 9)
     part = _local_distances(col, sels, 9, at)
-    for f, q in zip(full, part, strict=True):
+    # the channels-last filter the module used before
+    stack = np.concatenate([np.concatenate([m[..., None], col * m[..., None]], axis=-1)
+                            for m in sels], axis=-1).astype(np.float32)
+    sums = ndimage.uniform_filter(stack, size=(9, 9, 1), mode="constant")
+    for i, (f, q) in enumerate(zip(full, part, strict=True)):
+        n, total = sums[..., 4 * i], sums[..., 4 * i + 1: 4 * i + 4]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ref = np.where(n > 1e-6, np.sqrt(((col - total / n[..., None]) ** 2).sum(-1)), np.inf)
+        np.testing.assert_array_equal(f, ref)
         np.testing.assert_array_equal(f[at], q)
     assert np.isinf(full[1]).any() and np.isfinite(full[1]).any()
 
