@@ -44,6 +44,7 @@ import numpy as np
 
 from .cloud import check_intrinsics, check_rgb, depth_to_metres, to_level, valid_camera_points
 from .completion import ObjectMasks, complete_masks
+from .completion.boxes import object_slices
 from .geometry import default_levelling, levelling_from_pose, rotation_between
 from .grid import Clusters, cell_labels, cluster
 from .masks import Pixels, footprint_masks
@@ -387,6 +388,7 @@ def _assemble(m: ObjectMasks, G, flat, G_all, flat_all, origin, colours,
         all_label = cell_labels(G_all, m.obj_grid, origin, p.cell_size)
     rec_label = cell_labels(G_all, m.obj_grid, origin, p.cell_size) if recovered else None
     rgb_flat = colours.reshape(-1, 3)
+    slices = object_slices(m.lab_img)  # each mask compared over its own box only
     out = []
     for i in range(len(groups) + len(recovered)):
         k = i + 1
@@ -398,7 +400,10 @@ def _assemble(m: ObjectMasks, G, flat, G_all, flat_all, origin, colours,
         else:
             sel = m.own == k
             pts, fl = G[sel], flat[sel]
-        out.append(SegmentedObject(pts, rgb_flat[fl].astype(np.float32), fl, m.lab_img == k,
+        mask = np.zeros(m.lab_img.shape, dtype=bool)
+        if k <= len(slices) and slices[k - 1] is not None:
+            mask[slices[k - 1]] = m.lab_img[slices[k - 1]] == k
+        out.append(SegmentedObject(pts, rgb_flat[fl].astype(np.float32), fl, mask,
                                    recovered=i >= len(groups)))
     order = np.argsort([-len(o.points) for o in out], kind="stable")
     return [out[i] for i in order]

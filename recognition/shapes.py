@@ -100,6 +100,8 @@ class ShapeParams:
             raise ValueError(f"none_score must be 'best' or 'one', got {self.none_score!r}")
         if self.floor not in ("table", "lowest"):
             raise ValueError(f"floor must be 'table' or 'lowest', got {self.floor!r}")
+        if not isinstance(self.compiled_search, (bool, np.bool_)):
+            raise TypeError(f"compiled_search must be a bool, got {self.compiled_search!r}")
         if self.confidence is not None and not 0 < self.confidence < 1:
             raise ValueError(f"confidence must be in (0, 1) or None, got {self.confidence}")
 

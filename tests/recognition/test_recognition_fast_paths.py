@@ -269,3 +269,14 @@ def test_compiled_lloyd_equals_the_numpy_loop_bit_for_bit(seed):
                                       _lloyd_reference(x, start.copy(), iters))
     centres, labels = kmeans(x, 3, seed=seed, n_init=2)
     assert centres.shape == (3, 3) and np.bincount(labels, minlength=3).sum() == n
+
+
+def test_compiled_search_is_checked_and_round_trips():
+    import json
+
+    with pytest.raises(TypeError, match="compiled_search"):
+        ShapeParams(compiled_search="yes").validate()
+    sp = ShapeParams.fast()
+    assert ShapeParams.from_dict(json.loads(json.dumps(sp.to_dict()))) == sp
+    old = {k: v for k, v in ShapeParams().to_dict().items() if k != "compiled_search"}
+    assert ShapeParams.from_dict(old).compiled_search is False  # models saved before it
