@@ -35,42 +35,28 @@ def fill_floors(lab_img, obj_grid, origin, pix, p) -> None:
         sub[r[on], c[on]] = k
 
 
-EDGE = 1e-6  # of a cell: points nearer a cell's edge than this go to the exact test
+#: Points this close outside a hull edge count as inside, metres (round-off of the corners).
+HULL_TOLERANCE_M = 1e-12
 
 
 def _in_hull(xz: np.ndarray, cells: np.ndarray, origin, cell: float) -> np.ndarray:
     """(N,) bool: which points of ``xz`` (N, 2) lie in the convex hull of the grid cells
     ``cells`` (M, 2) (their corners, so that one cell is a square).
 
-    The hull test (a Delaunay triangulation of the corners, 0.6 ms) is only built for the
-    points it has to decide: a point inside one of the cells, clear of its edges, is in the
-    hull; one outside the corners' bounding box is not. A frame has a few such points.
+    The hull's edges as half-planes (``scipy.spatial.ConvexHull``). A Delaunay triangulation
+    of the corners (:func:`_in_hull_reference`, the same answer) is erratic here: the corners
+    lie on a regular grid, so they are co-circular, and Qhull took from a millisecond to
+    seconds for a few hundred cells in the study's frames; the hull takes well under one.
     """
-    from scipy.spatial import Delaunay, QhullError
+    from scipy.spatial import ConvexHull
 
-    out = np.zeros(len(xz), dtype=bool)
     if not len(cells) or not len(xz):
-        return out
-    u = xz / cell - origin  # cell coordinates: cell (i, j) spans [i, i + 1) x [j, j + 1)
-    ij = np.floor(u).astype(np.int64)
-    frac = u - ij
-    lo, hi = cells.min(axis=0), cells.max(axis=0) + 1
-    own = np.zeros(tuple(hi - lo), dtype=bool)
-    own[cells[:, 0] - lo[0], cells[:, 1] - lo[1]] = True
-    inside = np.all((ij >= lo) & (ij < hi), axis=1) & np.all((frac > EDGE) & (frac < 1 - EDGE), axis=1)
-    inside[inside] = own[ij[inside, 0] - lo[0], ij[inside, 1] - lo[1]]
-    out[inside] = True
-    near_box = np.all((u > lo - EDGE) & (u < hi + EDGE), axis=1)
-    todo = near_box & ~inside
-    if not todo.any():
-        return out
+        return np.zeros(len(xz), dtype=bool)
     corners = (cells[:, None, :] + origin + np.array([[0, 0], [0, 1], [1, 0], [1, 1]]))
     corners = np.unique(corners.reshape(-1, 2), axis=0) * cell
-    try:
-        out[todo] = Delaunay(corners).find_simplex(xz[todo]) >= 0
-    except QhullError:  # collinear cells: a degenerate hull holds nothing
-        pass
-    return out
+    hull = ConvexHull(corners)  # never degenerate: one cell's four corners span a square
+    normal, offset = hull.equations[:, :2], hull.equations[:, 2]
+    return np.all(np.asarray(xz) @ normal.T + offset <= HULL_TOLERANCE_M, axis=1)
 
 
 def _in_hull_reference(xz: np.ndarray, cells: np.ndarray, origin, cell: float) -> np.ndarray:
