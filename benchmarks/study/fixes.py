@@ -51,6 +51,14 @@ def _as_image(rgb) -> np.ndarray:
     return x
 
 
+def _every_second_pixel(rgb) -> np.ndarray:
+    """``_as_image(rgb)[::2, ::2]``, subsampled before the float64 copy (a quarter of it)."""
+    x = np.asarray(rgb)
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise ValueError(f"rgb must be an (H, W, 3) image, got shape {x.shape}")
+    return x[::2, ::2].astype(np.float64)
+
+
 class ColourFix(TransformerMixin, BaseEstimator):
     """One named colour fix (see :data:`FIXES`).
 
@@ -150,9 +158,11 @@ class ColourFix(TransformerMixin, BaseEstimator):
         colours = np.asarray(colours, dtype=np.float64)
         if colours.ndim != 2 or colours.shape[1] != 3:
             raise ValueError(f"colours must be (N, 3), got shape {colours.shape}")
-        stats = colours[:, None, :] if image is None else _as_image(image)[::2, ::2]
         method = _METHODS.get(self.method)
-        return colours if method is None else method(self, colours, stats)
+        if method is None:
+            return colours
+        stats = colours[:, None, :] if image is None else _every_second_pixel(image)
+        return method(self, colours, stats)
 
 
 def _gains(colours: np.ndarray, estimate: np.ndarray, to_white: bool = False) -> np.ndarray:
