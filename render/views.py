@@ -7,6 +7,7 @@ entry point).
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from dataclasses import dataclass
@@ -30,6 +31,32 @@ log = logging.getLogger(__name__)
 DEFAULT_LIGHTING = {"ycb_rig": "studio", "kinect_v1": "lab", "kinect_v2": "lab", "xtion": "lab"}
 
 
+def _linear(codes: np.ndarray, transfer: str, scale: float = 1.0) -> np.ndarray:
+    """Linear float32 values of 8-bit ``codes`` (any shape) under ``transfer`` ("srgb": the
+    sRGB decode; "gamma2.2": ``(c / 255) ** 2.2``), times ``scale``; a 256-entry table looked
+    up for uint8 (the same float32 arithmetic, done once per code instead of per pixel: the
+    decode cost about a tenth of a second on a 1280x1024 frame), computed otherwise."""
+    if codes.dtype == np.uint8:
+        return _code_table(transfer, float(scale))[codes]
+    return _decode(codes.astype(np.float32) / 255, transfer, scale)
+
+
+@functools.lru_cache(maxsize=8)
+def _code_table(transfer: str, scale: float) -> np.ndarray:
+    table = _decode(np.arange(256, dtype=np.float32) / 255, transfer, scale)
+    table.setflags(write=False)
+    return table
+
+
+def _decode(x: np.ndarray, transfer: str, scale: float) -> np.ndarray:
+    if transfer == "srgb":
+        out = srgb_decode(x)
+        return out if scale == 1.0 else out * np.float32(scale)
+    if transfer == "gamma2.2":
+        return x ** np.float32(2.2) * np.float32(scale)
+    raise ValueError(f"transfer must be 'srgb' or 'gamma2.2', got {transfer!r}")
+
+
 def shading_from_passes(lit: np.ndarray, albedo: np.ndarray,
                         headroom: float = LIT_HEADROOM) -> np.ndarray:
     """Per-pixel shading (H, W) float32: linear lit colour over linear albedo (channel sums),
@@ -41,8 +68,8 @@ def shading_from_passes(lit: np.ndarray, albedo: np.ndarray,
     lamp). A highlight, white on a real dielectric, scales the albedo's colour here (one
     shading per pixel); the camera's clipping whitens it once it saturates.
     """
-    lit_linear = (lit.astype(np.float32) / 255) ** np.float32(2.2) * np.float32(headroom)
-    albedo_linear = srgb_decode(albedo.astype(np.float32) / 255)
+    lit_linear = _linear(lit, "gamma2.2", headroom)
+    albedo_linear = _linear(albedo, "srgb")
     num = lit_linear.sum(axis=-1)
     den = albedo_linear.sum(axis=-1)
     return np.divide(num, den, out=np.ones_like(num), where=den > 3e-3).astype(np.float32)
@@ -74,7 +101,7 @@ def near_infrared_reflectance(albedo: np.ndarray) -> np.ndarray:
     - Without this, the dark-red plum loses nearly all its depth through a structured-light
       sensor, which real Kinect frames of dark fruit do not show.
     """
-    lin = srgb_decode(albedo.astype(np.float32) / 255)
+    lin = _linear(albedo, "srgb")
     top, low = lin.max(axis=-1), lin.min(axis=-1)
     chroma = (top - low) / np.maximum(top, 1e-6)
     trust = np.clip((top - NIR_CHROMA_FROM) / (NIR_CHROMA_FULL - NIR_CHROMA_FROM), 0.0, 1.0)
