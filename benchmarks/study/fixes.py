@@ -51,12 +51,16 @@ def _as_image(rgb) -> np.ndarray:
     return x
 
 
-def _every_second_pixel(rgb) -> np.ndarray:
-    """``_as_image(rgb)[::2, ::2]``, subsampled before the float64 copy (a quarter of it)."""
+def image_statistics(rgb) -> np.ndarray:
+    """The pixels a fix estimates the light from: every second pixel of ``rgb`` (H, W, 3) in
+    each direction (the estimates barely change and the cost drops fourfold), as (h, w, 3)
+    float64 0-255, subsampled before the copy. Compute it once per image and pass it as
+    ``ColourFix.transform_colours(stats=...)`` to every fix of that image."""
     x = np.asarray(rgb)
-    if x.ndim != 3 or x.shape[2] != 3:
-        raise ValueError(f"rgb must be an (H, W, 3) image, got shape {x.shape}")
-    return x[::2, ::2].astype(np.float64)
+    stats = _as_image(x[::2, ::2] if x.ndim == 3 else x)
+    stats = stats.view()
+    stats.setflags(write=False)  # shared by every fix of the image: none may change it
+    return stats
 
 
 class ColourFix(TransformerMixin, BaseEstimator):
@@ -147,13 +151,10 @@ class ColourFix(TransformerMixin, BaseEstimator):
         x = _as_image(X)
         return self.transform_colours(x.reshape(-1, 3), x).reshape(x.shape)
 
-    def transform_colours(self, colours, image=None) -> np.ndarray:
+    def transform_colours(self, colours, image=None, stats=None) -> np.ndarray:
         """Normalise (N, 3) colours (0-255) of an object, with statistics from ``image``
-        (H, W, 3; default: the colours themselves); returns (N, 3) float64 0-255.
-
-        Image statistics are taken on every second pixel in each direction (the estimates
-        barely change and the cost drops fourfold).
-        """
+        (H, W, 3; default: the colours themselves), or ``stats``, the image's
+        :func:`image_statistics` already taken; returns (N, 3) float64 0-255."""
         check_is_fitted(self, "matrix_")
         colours = np.asarray(colours, dtype=np.float64)
         if colours.ndim != 2 or colours.shape[1] != 3:
@@ -161,7 +162,8 @@ class ColourFix(TransformerMixin, BaseEstimator):
         method = _METHODS.get(self.method)
         if method is None:
             return colours
-        stats = colours[:, None, :] if image is None else _every_second_pixel(image)
+        if stats is None:
+            stats = colours[:, None, :] if image is None else image_statistics(image)
         return method(self, colours, stats)
 
 

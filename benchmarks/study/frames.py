@@ -34,7 +34,7 @@ from sim.serialize import to_dict
 from sim.transforms import invert
 from sim.versions import versions
 
-from .fixes import ColourFix, augment_colours
+from .fixes import ColourFix, augment_colours, image_statistics
 
 #: Bump when the extraction changes, so old cache entries are not reused.
 CACHE_VERSION = 1
@@ -298,9 +298,10 @@ def _extract(job: Job, frame, fixes: dict[str, ColourFix], seed: int) -> dict:
     if len(colours) > MAX_COLOURS:
         colours = colours[np.sort(rng.choice(len(colours), MAX_COLOURS, replace=False))]
     record["shape"] = fit_shapes(obj.points, floor_height=0.0, seed=seed).features
+    stats = image_statistics(frame.rgb)  # once for every fix of this frame
     for f, name in enumerate(job.fixes):
         fix = fixes[name]
-        fixed = fix.transform_colours(colours, frame.rgb)
+        fixed = fix.transform_colours(colours, stats=stats)
         visual = colour_features(fixed, space=fix.colour_space, seed=seed)
         if fix.drop_lightness:
             visual[0::3] = 0.0  # CIELAB a*b* only: L* of every colour zeroed
