@@ -33,7 +33,7 @@ DEFAULT_LIGHTING = {"ycb_rig": "studio", "kinect_v1": "lab", "kinect_v2": "lab",
 
 def _linear(codes: np.ndarray, transfer: str, scale: float = 1.0) -> np.ndarray:
     """Linear float32 values of 8-bit ``codes`` (any shape) under ``transfer`` ("srgb": the
-    sRGB decode; "gamma2.2": ``(c / 255) ** 2.2``), times ``scale``; a 256-entry table looked
+    sRGB decode; "gamma2.2": ``(c / 255) ** 2.2`` times ``scale``); a 256-entry table looked
     up for uint8 (the same float32 arithmetic, done once per code instead of per pixel: the
     decode cost about a tenth of a second on a 1280x1024 frame), computed otherwise."""
     if codes.dtype == np.uint8:
@@ -49,12 +49,12 @@ def _code_table(transfer: str, scale: float) -> np.ndarray:
 
 
 def _decode(x: np.ndarray, transfer: str, scale: float) -> np.ndarray:
-    if transfer == "srgb":
-        out = srgb_decode(x)
-        return out if scale == 1.0 else out * np.float32(scale)
+    if transfer == "srgb" and scale == 1.0:
+        return srgb_decode(x)
     if transfer == "gamma2.2":
         return x ** np.float32(2.2) * np.float32(scale)
-    raise ValueError(f"transfer must be 'srgb' or 'gamma2.2', got {transfer!r}")
+    raise ValueError(f"transfer must be 'srgb' (scale 1) or 'gamma2.2', got {transfer!r} "
+                     f"with scale {scale!r}")
 
 
 def shading_from_passes(lit: np.ndarray, albedo: np.ndarray,

@@ -13,13 +13,13 @@ def _image(seed, shape=(97, 131, 3)):
 def test_reflectance_equals_the_per_pixel_formula():
     albedo = _image(0)
     lin = srgb_decode(albedo.astype(np.float32) / 255)
-    top, low = lin.max(axis=-1), lin.min(axis=-1)
+    top = lin.max(axis=-1)
     got = near_infrared_reflectance(albedo)
     assert got.dtype == np.float32 and got.shape == albedo.shape[:2]
     assert np.all(got >= top)  # never darker than the brightest visible channel
     # the table gives the per-pixel decode bit for bit, so the whole model follows
     np.testing.assert_array_equal(near_infrared_reflectance(albedo.astype(np.float32)), got)
-    assert np.any(got > top) and np.all(low <= top)
+    assert np.any(got > top)  # the dye substrate lifts deeply coloured dark pixels
 
 
 def test_shading_equals_the_per_pixel_formula():
