@@ -52,11 +52,15 @@ def register(subparsers) -> None:
     parser.add_argument("--scenes", type=_positive_int, default=2, metavar="S",
                         help="simulated table scenes (default 2; the first also gives the room view)")
     parser.add_argument("--views", type=_positive_int, default=2, metavar="V",
-                        help="tripod views per scene (default 2)")
+                        help="views per table scene (default 2)")
     parser.add_argument("--objects", type=_positive_int, default=4, metavar="K",
                         help="objects per table scene (default 4)")
     parser.add_argument("--background", choices=("room", "void"), default="room",
                         help="what surrounds the simulated tables (default room: floor and walls)")
+    parser.add_argument("--table-views", choices=("desk", "tripod"), default="desk",
+                        help="where the table views stand: desk (default), the real office frames' "
+                             "geometry, the table whole with floor and wall at 1.4-1.8 m; tripod, "
+                             "the study's Kinect tripod at 0.8-1.2 m")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulated scenes")
     parser.add_argument("--projector-side", choices=("right", "left"), default="right",
                         help="side of the IR camera the projector sits on (Kinect v1: right)")
@@ -80,7 +84,7 @@ def run(args) -> int:
     real = real_frames(args.real, intrinsics, args.depth_scale, args.max_real)
     ycb_root = args.ycb_root or env_ycb_root()
     plan = SimulationPlan(args.sensor, args.scenes, args.views, args.objects, args.seed,
-                          str(ycb_root) if ycb_root else None, args.background)
+                          str(ycb_root) if ycb_root else None, args.background, args.table_views)
     registered = real[0].form == "registered"
     k = simulation_intrinsics(real[0])
     real_sigs = [signatures(f, args.projector_side) for f in real]
@@ -91,12 +95,14 @@ def run(args) -> int:
     settings = {"real": str(args.real), "sensor": args.sensor, "scenes": args.scenes,
                 "views": args.views, "objects": args.objects, "seed": args.seed,
                 "projector_side": args.projector_side, "ycb_root": plan.ycb_root,
-                "depth_form": real[0].form, "background": args.background}
+                "depth_form": real[0].form, "background": args.background,
+                "table_views": args.table_views}
     report = report_json(real, real_sigs, sim, sim_sigs, settings)
     room = "room view + " if args.background == "room" else ""
     print(f"real: {len(real)} frame(s) of {args.real} ({real[0].form} depth); simulated: "
           f"{len(sim)} frame(s) through {args.sensor} ({room}{args.scenes} table scene(s) "
-          f"x {args.views} view(s), background {args.background}, seed {args.seed})")
+          f"x {args.views} {args.table_views} view(s), background {args.background}, "
+          f"seed {args.seed})")
     print("\n".join(table_lines(summarise(real_sigs), summarise(sim_sigs), args.sensor)))
     json_path, png_path = write_outputs(args.out, report, figure_png(real, sim, args.sensor))
     print(f"wrote {json_path} and {png_path} ({time.perf_counter() - start:.0f} s)")

@@ -9,6 +9,7 @@ NYU raw and YCB berkeley_rgbd).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import re
@@ -349,11 +350,42 @@ def room_camera_pose(room, table) -> np.ndarray:
     return look_at(eye, target)
 
 
+#: Where the table views stand (``SimulationPlan.table_views``). ``"desk"``: the real office
+#: frames' geometry, the table seen whole with the floor before it and walls behind it, as a
+#: person holds the camera (assumption: 1.2-1.8 m from the table's centre, pitched 25 degrees
+#: down, so 1.25-1.5 m above the floor), in a room centred on the table (assumption: walls
+#: 2.5 m from the table's centre; with the study's room, whose far wall stands 3 m beyond it,
+#: 17-37% of a desk view's valid depth lay beyond 4 m, above the real frames' 1.6-23%). Its
+#: frames' median valid depth is 1.7-2.9 m (seeds 0-2); the TUM frame's is 2.42 m, and all
+#: three real frames have their 9x9 residuals measured at 2-3 m (facts.md). ``"tripod"``: the
+#: study's Kinect tripod (:class:`sim.rigs.TripodRig`, 0.8-1.2 m, 30 degrees), where the table
+#: top fills most of the frame (median depth 0.9-1.3 m): a frame of one surface and a few
+#: objects, whose colour statistics are mostly the table's.
+TABLE_VIEWS = ("desk", "tripod")
+DESK_DISTANCE_M, DESK_TILT_DEG, DESK_ROOM_CENTRE_XY_M = (1.2, 1.8), 25.0, (0.0, 0.0)
+
+
+def table_cameras(sensor: str, table_views: str, views: int, seed: int) -> list:
+    """``views`` colour-camera poses (:class:`sim.camera.Camera`) of a table scene for
+    ``sensor``, placed as ``table_views`` says (:data:`TABLE_VIEWS`), drawn from ``seed``."""
+    from render.cameras import default_cameras
+    from render.sensors import get_sensor
+    from sim.rigs import TripodRig
+
+    if table_views not in TABLE_VIEWS:
+        raise ValueError(f"--table-views must be one of {TABLE_VIEWS}, got {table_views!r}")
+    if table_views == "tripod":
+        return default_cameras(sensor, views, seed)
+    rig = TripodRig(tilt_deg=DESK_TILT_DEG, distance_range_m=DESK_DISTANCE_M,
+                    intrinsics=get_sensor(sensor).rgb_intrinsics)
+    return rig.views(views, np.random.default_rng(np.random.SeedSequence([int(seed), 0xDE5C])))
+
+
 @dataclass(frozen=True)
 class SimulationPlan:
-    """What to simulate: ``scenes`` table scenes of ``objects`` objects, ``views`` tripod views
-    each, plus one room view in the first scene (with ``background`` ``"room"``), through
-    ``sensor``; everything seeded from ``seed``."""
+    """What to simulate: ``scenes`` table scenes of ``objects`` objects, ``views`` views each
+    placed as ``table_views`` says (:data:`TABLE_VIEWS`), plus one room view in the first scene
+    (with ``background`` ``"room"``), through ``sensor``; everything seeded from ``seed``."""
 
     sensor: str = "kinect_v1"
     scenes: int = 2
@@ -362,12 +394,15 @@ class SimulationPlan:
     seed: int = 0
     ycb_root: str | None = None
     background: str = "room"
+    table_views: str = "desk"
 
     def __post_init__(self) -> None:
         from sim.scene import BACKGROUNDS
 
         if self.background not in BACKGROUNDS:
             raise ValueError(f"--background must be one of {BACKGROUNDS}, got {self.background!r}")
+        if self.table_views not in TABLE_VIEWS:
+            raise ValueError(f"--table-views must be one of {TABLE_VIEWS}, got {self.table_views!r}")
         for name in ("scenes", "views", "objects"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -394,7 +429,6 @@ def simulated_frames(plan: SimulationPlan, intrinsics: Intrinsics, registered: b
     list of MeasuredFrame
         The room view first, then the table views, scene-major.
     """
-    from render.cameras import default_cameras
     from render.lighting import get_lighting
     from render.renderer import SceneRenderer
     from render.scene import scene_from_settled
@@ -409,12 +443,15 @@ def simulated_frames(plan: SimulationPlan, intrinsics: Intrinsics, registered: b
     for i in range(plan.scenes):
         seed = scene_seed(plan.seed, i)
         spec = compose_scene(catalogue, plan.objects, seed).with_background(plan.background)
+        if plan.table_views == "desk" and spec.room is not None:
+            spec = dataclasses.replace(spec, room=dataclasses.replace(spec.room,
+                                                                      centre_xy_m=DESK_ROOM_CENTRE_XY_M))
         settled = drop_scene(spec, catalogue)
         scene = scene_from_settled(settled, catalogue, lighting=light)
         poses = [(f"scene{i}_room", "room", room_camera_pose(settled.room, settled.table))] \
             if i == 0 and settled.room is not None else []
         poses += [(f"scene{i}_{c.name}", "table", c.pose)
-                  for c in default_cameras(sensor.name, plan.views, seed)]
+                  for c in table_cameras(sensor.name, plan.table_views, plan.views, seed)]
         with SceneRenderer(scene, intrinsics.width, intrinsics.height) as renderer:
             for j, (name, kind, pose) in enumerate(poses):
                 frame = render_frame(renderer, pose, sensor, seed, j, rgb_intrinsics=intrinsics, name=name)
