@@ -64,6 +64,10 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulated scenes")
     parser.add_argument("--projector-side", choices=("right", "left"), default="right",
                         help="side of the IR camera the projector sits on (Kinect v1: right)")
+    parser.add_argument("--no-real-images", action="store_true",
+                        help="leave the real frames' pixels out of the figure (a second simulated "
+                             "frame takes their panels; the curves still show the real "
+                             "measurements)")
     add_ycb_root(parser)
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     parser.set_defaults(func=run)
@@ -104,6 +108,7 @@ def run(args) -> int:
           f"x {args.views} {args.table_views} view(s), background {args.background}, "
           f"seed {args.seed})")
     print("\n".join(table_lines(summarise(real_sigs), summarise(sim_sigs), args.sensor)))
-    json_path, png_path = write_outputs(args.out, report, figure_png(real, sim, args.sensor))
+    json_path, png_path = write_outputs(args.out, report, figure_png(real, sim, args.sensor,
+                                                                real_images=not args.no_real_images))
     print(f"wrote {json_path} and {png_path} ({time.perf_counter() - start:.0f} s)")
     return 0

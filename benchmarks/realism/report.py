@@ -153,9 +153,13 @@ def _depth_image(ax, frame, title):
     return im
 
 
-def figure_png(real: list[MeasuredFrame], sim: list[MeasuredFrame], sensor: str) -> bytes:
+def figure_png(real: list[MeasuredFrame], sim: list[MeasuredFrame], sensor: str,
+               real_images: bool = True) -> bytes:
     """Level gaps, plane residual and autocorrelation against depth or lag, real against
-    simulated, and the first real and simulated table frames side by side (PNG bytes)."""
+    simulated, and the first real and simulated table frames side by side (PNG bytes).
+    With ``real_images`` False the real frame's panels show a second simulated frame instead,
+    so the figure holds only measurements of the real frames, not their pixels (for sharing
+    where the real frames' licence or privacy does not allow it)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -187,12 +191,14 @@ def figure_png(real: list[MeasuredFrame], sim: list[MeasuredFrame], sensor: str)
     axes[0, 3].axis("off")
     tables = [f for f in sim if f.kind == "table"] or sim
     rooms = [f for f in sim if f.kind == "room"] or sim
-    pairs = [(axes[1, 0], real[0], "real colour"), (axes[1, 2], tables[0], f"sim {tables[0].name}")]
+    others = [f for f in sim if f is not tables[0]] or [tables[0]]
+    left, left_name = (real[0], "real") if real_images else (others[-1], f"sim {others[-1].name}")
+    pairs = [(axes[1, 0], left, f"{left_name} colour"), (axes[1, 2], tables[0], f"sim {tables[0].name}")]
     for ax, frame, title in pairs:
         ax.imshow(frame.rgb)
         ax.set_title(title, fontsize=9)
         ax.axis("off")
-    _depth_image(axes[1, 1], real[0], "real depth")
+    _depth_image(axes[1, 1], left, f"{left_name} depth ({left.form})")
     im = _depth_image(axes[1, 3], tables[0], f"sim depth ({tables[0].form})")
     _depth_image(axes[0, 3], rooms[0], f"sim {rooms[0].name} depth")
     fig.colorbar(im, ax=axes[1, 3], fraction=0.046, label="m")

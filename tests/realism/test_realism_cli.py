@@ -133,3 +133,27 @@ def test_real_frames_read_open3d_and_tum_list_folders(tmp_path):
     (frame,) = real_frames(tum)
     assert frame.intrinsics.fx == pytest.approx(517.3)  # TUM fr1 by the folder name
     assert frame.depth[0, 0] == pytest.approx(2.0)  # 5000 units per metre
+
+
+def test_the_figure_can_leave_the_real_pixels_out(tum_dir):
+    import dataclasses
+    import io
+
+    import imageio.v3 as iio
+
+    from benchmarks.realism.frames import real_frames
+    from benchmarks.realism.report import figure_png
+
+    (frame,) = real_frames(tum_dir, limit=1)
+    magenta = np.zeros_like(frame.rgb)
+    magenta[..., 0] = magenta[..., 2] = 255
+    real = dataclasses.replace(frame, rgb=magenta)  # a colour no other panel draws
+    sim = [dataclasses.replace(frame, name=f"sim{i}", kind=kind, rgb=np.full_like(frame.rgb, 90))
+           for i, kind in enumerate(("room", "table"))]
+
+    def magenta_share(png: bytes) -> float:
+        image = iio.imread(io.BytesIO(png))[..., :3].astype(int)
+        return float(((image[..., 0] > 240) & (image[..., 1] < 15) & (image[..., 2] > 240)).mean())
+
+    assert magenta_share(figure_png([real], sim, "kinect_v1")) > 0.02
+    assert magenta_share(figure_png([real], sim, "kinect_v1", real_images=False)) == 0.0
