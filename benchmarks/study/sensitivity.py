@@ -10,6 +10,14 @@ part over its values, against the baseline).
 
 ``ycbgap study --sweep KEY=V1,V2 ...`` is the entry point; values are JSON (``0.3``,
 ``"upright"`` or bare ``upright``, ``[0.6,1.0]``), separated by commas outside brackets.
+
+Cost: a value that changes the scenario-2 scenes (pose, table, background, a Kinect constant)
+also moves the in-scene ColorChecker, so the calibrated fixes' matrices change and with them
+the cached scenario-1 features extracted under those fixes: scenario 1 is rendered again for
+that value (about 22 minutes of the full preset's turntable). A sweep that follows the gap
+and its parts rather than the fixes can set ``"fixes": ["none"]`` in its ``--config``; then
+scenario 1 is rendered once, for the baseline (and again only where ``background`` changes
+the turntable's surroundings).
 """
 
 from __future__ import annotations
@@ -118,9 +126,13 @@ def summary(results: dict) -> dict:
     h = headline(results)
     dec = results.get("decomposition") or {}
     shapley = results.get("shapley") or {}
+    parts = dec.get("parts", {})
+    parts = {k: parts[k] for k in dec.get("order", parts) if k in parts}  # the chain's order
     return {"scenario1": h["scenario1"], "scenario2": h["scenario2"], "gap": h["gap"],
-            "parts": {k: p["difference"] for k, p in dec.get("parts", {}).items()},
-            "shapley": {g: r["shapley"] for g, r in shapley.get("players", {}).items()}}
+            "parts": {k: p["difference"] for k, p in parts.items()},
+            "shapley": {g: r["shapley"] for g, r in shapley.get("players", {}).items()},
+            "ci95": {"parts": {k: p.get("ci95") for k, p in parts.items()},
+                     "shapley": {g: r.get("ci95") for g, r in shapley.get("players", {}).items()}}}
 
 
 def slug(key: str, value) -> str:
@@ -179,18 +191,26 @@ def report(document: dict) -> str:
     def pct(x):
         return "n/a" if x is None or x != x else f"{100 * x:.1f}"
 
+    def with_ci(r, section, name):
+        ci = r.get("ci95", {}).get(section, {}).get(name)
+        value = pct(r[section].get(name))
+        return value if ci is None or value == "n/a" else f"{value} [{pct(ci[0])}, {pct(ci[1])}]"
+
     base = document["baseline"]
     parts = list(base["parts"])
     groups = list(base["shapley"])
     head = ["key", "value", "scenario 1", "scenario 2", "gap", *parts, *(f"Shapley {g}" for g in groups)]
     lines = ["# Sensitivity of the gap to the study's assumptions", "",
              "Each row runs the study with one key changed, every other key as in the baseline. "
-             "Figures in points of accuracy.", "", f"![tornado]({document['tornado']})", "",
+             "Figures in points of accuracy; brackets: 95% intervals of that run (the decomposition's "
+             "over objects, the Shapley values' over scenes). Rows are separate runs, so the "
+             "difference between two rows carries no paired interval: read a change smaller than "
+             "the intervals' half-widths as not shown.", "", f"![tornado]({document['tornado']})", "",
              "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
 
     def row(key, value, r):
         cells = [key, value, pct(r["scenario1"]), pct(r["scenario2"]), pct(r["gap"]),
-                 *(pct(r["parts"].get(p)) for p in parts), *(pct(r["shapley"].get(g)) for g in groups)]
+                 *(with_ci(r, "parts", p) for p in parts), *(with_ci(r, "shapley", g) for g in groups)]
         return "| " + " | ".join(str(c) for c in cells) + " |"
 
     lines.append(row("(baseline)", "", base))

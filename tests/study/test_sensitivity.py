@@ -65,7 +65,8 @@ def _results(gap, sensor):
                                                                          "gap_recovered": {"share": 0.0,
                                                                                            "ci95": [0, 0]}}},
                         "decomposition": {"parts": {"scene": {"difference": gap - sensor},
-                                                    "sensor": {"difference": sensor}}},
+                                                    "sensor": {"difference": sensor,
+                                                               "ci95": [sensor - 0.1, sensor + 0.1]}}},
                         "shapley": None}}
 
 
@@ -87,4 +88,8 @@ def test_a_sweep_runs_each_value_and_draws_the_tornado(tmp_path):
     assert (tmp_path / "tornado.png").stat().st_size > 1000
     saved = json.loads((tmp_path / "sensitivity.json").read_text())
     assert saved["sweep"]["table_albedo"][1]["gap"] == pytest.approx(0.58)
-    assert "| s2_pose | \"upright\" |" in (tmp_path / "sensitivity.md").read_text()
+    table = (tmp_path / "sensitivity.md").read_text()
+    assert "| s2_pose | \"upright\" |" in table
+    # the sensor part carries its run's interval; the scene part has none to show
+    assert "| (baseline) |  | 90.0 | 40.0 | 50.0 | 25.0 | 25.0 [15.0, 35.0] |" in table
+    assert saved["baseline"]["ci95"]["parts"]["sensor"] == pytest.approx([0.15, 0.35])
