@@ -251,8 +251,9 @@ def tornado_chart(document: dict, path: Path) -> str:
         return max(hi, base["gap"]) - min(lo, base["gap"])
 
     keys = sorted(document["sweep"], key=lambda k: -width(k))
-    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 0.6 * len(keys) + 1.8), squeeze=False)
-    for ax, (quantity, title, centre) in zip(axes[0], panels, strict=True):
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels) + 2.5, 0.6 * len(keys) + 1.8),
+                             squeeze=False, sharey=True)
+    for column, (ax, (quantity, title, centre)) in enumerate(zip(axes[0], panels, strict=True)):
         y = np.arange(len(keys))
         every = [100 * centre]
         for i, k in enumerate(keys):
@@ -270,12 +271,22 @@ def tornado_chart(document: dict, path: Path) -> str:
         pad = max(2.0, 0.1 * (max(finite) - min(finite)))
         ax.set_xlim(min(finite) - pad, max(finite) + pad)
         ax.axvline(100 * centre, color="black", lw=1)
-        ax.set_yticks(y, keys)
+        if column == 0:  # the panels share their rows: one set of labels
+            ax.set_yticks(y, [tornado_label(k) for k in keys])
         ax.set_ylim(len(keys) - 0.4, -0.8)
         ax.set_xlabel(f"{title} (points; black line: the baseline)")
         ax.set_title(f"{title} over each assumption's values")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def tornado_label(key: str) -> str:
+    """A swept key as a row label: ``sensor_params.kinect_v1.exposure.centre_sigma`` ->
+    ``kinect_v1 exposure.centre_sigma``; scene keys as they are."""
+    if key.startswith("sensor_params."):
+        sensor, _, rest = key.removeprefix("sensor_params.").partition(".")
+        return f"{sensor} {rest}"
+    return key
 
 
 def json_value(value) -> str:

@@ -93,3 +93,10 @@ def test_a_sweep_runs_each_value_and_draws_the_tornado(tmp_path):
     # the sensor part carries its run's interval; the scene part has none to show
     assert "| (baseline) |  | 90.0 | 40.0 | 50.0 | 25.0 | 25.0 [15.0, 35.0] |" in table
     assert saved["baseline"]["ci95"]["parts"]["sensor"] == pytest.approx([0.15, 0.35])
+
+
+def test_tornado_rows_name_sensor_constants_by_sensor_and_stage():
+    from benchmarks.study.figures import tornado_label
+
+    assert tornado_label("sensor_params.kinect_v1.exposure.centre_sigma") == "kinect_v1 exposure.centre_sigma"
+    assert tornado_label("table_albedo") == "table_albedo"
