@@ -59,7 +59,7 @@ def register(subparsers) -> None:
                         help="what surrounds the simulated tables (default room: floor and walls)")
     parser.add_argument("--table-views", choices=("desk", "tripod"), default="desk",
                         help="where the table views stand: desk (default), the real office frames' "
-                             "geometry, the table whole with floor and wall at 1.4-1.8 m; tripod, "
+                             "geometry, the table whole with floor and walls, 1.2-1.8 m away; tripod, "
                              "the study's Kinect tripod at 0.8-1.2 m")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulated scenes")
     parser.add_argument("--projector-side", choices=("right", "left"), default="right",
