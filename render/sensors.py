@@ -331,7 +331,8 @@ def kinect_v1() -> SensorConfig:
                                     319.5, 239.5),
         rgb_intrinsics=Intrinsics(640, 480, 525.0, 525.0, 319.5, 239.5),
         depth_from_rgb=_translation(-0.025),
-        device=DepthDevice(baseline_m=0.075, disparity_step_px=0.125, registration="ps1080"),
+        device=DepthDevice(baseline_m=0.075, disparity_step_px=0.125, registration="ps1080",
+                           disparity_focal_px=KINECT_V1_DEPTH_FOCAL_PX),
         geometry=_stages("native_resolution", ("registration_error", _REGISTRATION_ERROR)),
         depth_stages=_structured_light_stages(max_m=8.0),
         # Colour constants are assumptions (no published values for the device): a strong

@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -158,6 +158,15 @@ def _depth_inputs(renderer: SceneRenderer, pose: np.ndarray, sensor: SensorConfi
     return _DepthInputs(k, rgb_from_depth, depth, albedo, specularity, projector_depth)
 
 
+def _chain_sensor(sensor: SensorConfig) -> SensorConfig:
+    """The sensor whose depth chain runs on the rendered depth: with ``native_resolution`` off
+    the depth camera is the colour camera, a device built on it, so its disparity takes that
+    camera's focal length (``DepthDevice.disparity_focal_px`` None) as well as its pixels."""
+    if _uses(sensor, "native_resolution") or sensor.device.disparity_focal_px is None:
+        return sensor
+    return replace(sensor, device=replace(sensor.device, disparity_focal_px=None))
+
+
 def _register(depth: np.ndarray, inputs: _DepthInputs, sensor: SensorConfig,
               rgb_intrinsics: Intrinsics) -> np.ndarray:
     """Depth registered to the colour camera through the extrinsic the device believes."""
@@ -250,8 +259,8 @@ def sensor_frame(ideal: IdealView, sensor: SensorConfig, seed: int, view_index: 
     t.update(ideal.timings)
     inputs, albedo, labels = ideal.depth_inputs, ideal.albedo, ideal.labels
     stage_t: dict[str, float] = {}
-    depth = simulate_depth(inputs.depth, inputs.intrinsics, sensor, seed, view_index,
-                           ir_reflectance=near_infrared_reflectance(inputs.ir_albedo),
+    depth = simulate_depth(inputs.depth, inputs.intrinsics, _chain_sensor(sensor), seed,
+                           view_index, ir_reflectance=near_infrared_reflectance(inputs.ir_albedo),
                            specularity=inputs.specularity,
                            projector_depth=inputs.projector_depth, timings=stage_t)
     rgb = simulate_colour(albedo, shading_from_passes(ideal.lit, albedo), sensor, seed, view_index,

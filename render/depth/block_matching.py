@@ -57,7 +57,7 @@ def correlation_window(state: DepthState, rng: np.random.Generator,
     if not 0 < min_lit <= 1:
         raise ValueError(f"min_lit must be in (0, 1], got {min_lit!r}")
     wx, wy = window_shape(window_px)
-    fb = np.float32(state.intrinsics.fx * b)
+    fb = np.float32(state.disparity_fb)
     z = np.ascontiguousarray(state.depth)
     state.depth = _matched(z, wx, wy, math.ceil((min_lit - 1e-6) * wx * wy), fb,
                            np.float32(fill_spread_px) ** 2)
@@ -75,7 +75,7 @@ def correlation_window_reference(state: DepthState, rng: np.random.Generator,
     if not 0 < min_lit <= 1:
         raise ValueError(f"min_lit must be in (0, 1], got {min_lit!r}")
     wx, wy = window_shape(window_px)
-    fb = np.float32(state.intrinsics.fx * b)
+    fb = np.float32(state.disparity_fb)
     z = state.depth
     valid = z > 0
     keep = window_count(valid, wx, wy) >= math.ceil((min_lit - 1e-6) * wx * wy)

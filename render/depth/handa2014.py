@@ -195,6 +195,6 @@ def dot_pattern_filter(state: DepthState, rng: np.random.Generator, cell_px: int
     b = state.device.baseline_m
     if b == 0:
         return
-    f = state.intrinsics.fx
+    f = state.disparity_focal_px
     disparity = window_filter(depth_to_disparity(state.depth, f, b), cell_px, pattern_seed)
     state.depth = disparity_to_depth(disparity, f, b)

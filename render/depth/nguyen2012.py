@@ -77,7 +77,7 @@ def axial_noise(state: DepthState, rng: np.random.Generator, scale: float = 1.0,
     step = state.device.disparity_step_px
     quantised = (subtract_quantisation and step > 0 and state.device.baseline_m > 0
                  and "disparity_quantisation" in state.enabled_stages)
-    q = step / (state.intrinsics.fx * state.device.baseline_m) if quantised else 0.0
+    q = step / state.disparity_fb if quantised else 0.0
     term = state.angle_term
     noise = correlated_normal(rng, z.shape, window_px)
     state.depth = _add_axial_noise(np.ascontiguousarray(z), term, noise, np.float32(scale),
@@ -98,7 +98,7 @@ def axial_noise_reference(state: DepthState, rng: np.random.Generator, scale: fl
     if (subtract_quantisation and step > 0 and state.device.baseline_m > 0
             and "disparity_quantisation" in state.enabled_stages):
         q = z * z
-        q *= np.float32(step / (state.intrinsics.fx * state.device.baseline_m))
+        q *= np.float32(step / state.disparity_fb)
         q *= q
         q /= np.float32(12)
         sigma *= sigma

@@ -17,7 +17,7 @@ def disparity_quantisation(state: DepthState, rng: np.random.Generator) -> None:
     b = state.device.baseline_m
     if step == 0 or b == 0:
         return
-    fb = np.float32(state.intrinsics.fx * b)
+    fb = np.float32(state.disparity_fb)
     state.depth = _quantised(np.ascontiguousarray(state.depth), fb, step)
 
 
@@ -28,7 +28,7 @@ def disparity_quantisation_reference(state: DepthState, rng: np.random.Generator
     b = state.device.baseline_m
     if step == 0 or b == 0:
         return
-    f = state.intrinsics.fx
+    f = state.disparity_focal_px
     disparity = depth_to_disparity(state.depth, f, b)
     disparity = np.round(disparity / step) * step
     state.depth = disparity_to_depth(disparity, f, b)

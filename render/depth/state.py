@@ -33,12 +33,19 @@ class DepthDevice:
     projector_side : {"right", "left"}
         Where the projector sits in the depth camera's image: ``"right"`` (+x, the Kinect v1)
         or ``"left"`` (-x: the shadow falls on the background right of an edge).
+    disparity_focal_px : float, optional
+        Focal length, pixels, of the device's own disparity-to-depth conversion (its IR
+        camera's, z = f b / d in its firmware). The disparity stages (steps, the noise left
+        after them, the matcher's spreads) use it whatever image the chain runs on, so a
+        depth image of another camera keeps the device's depth levels; None: the image's
+        own ``fx`` (a device defined by the image it renders).
     """
 
     baseline_m: float = 0.075
     disparity_step_px: float = 0.125
     registration: str = "software"
     projector_side: str = "right"
+    disparity_focal_px: float | None = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.baseline_m) and self.baseline_m >= 0):
@@ -49,6 +56,10 @@ class DepthDevice:
         if self.registration not in REGISTRATIONS:
             raise ValueError(f"DepthDevice.registration must be one of {sorted(REGISTRATIONS)}, "
                              f"got {self.registration!r}")
+        f = self.disparity_focal_px
+        if f is not None and not (isinstance(f, (int, float)) and np.isfinite(f) and f > 0):
+            raise ValueError(f"DepthDevice.disparity_focal_px must be a positive number of "
+                             f"pixels or None, got {f!r}")
         if self.projector_side not in PROJECTOR_SIDES:
             raise ValueError(f"DepthDevice.projector_side must be one of {sorted(PROJECTOR_SIDES)}, "
                              f"got {self.projector_side!r}")
@@ -144,6 +155,18 @@ class DepthState:
         else:
             pdu, pdv, threshold = self._pending
             self._pending = (pdu + du, pdv + dv, min(threshold, float(edge_threshold_m)))
+
+    @property
+    def disparity_focal_px(self) -> float:
+        """Focal length, pixels, of the device's disparity d = f b / z: its
+        :attr:`DepthDevice.disparity_focal_px`, else the image's ``fx``."""
+        f = self.device.disparity_focal_px
+        return self.intrinsics.fx if f is None else f
+
+    @property
+    def disparity_fb(self) -> float:
+        """f b, pixel metres, of the device's disparity (:attr:`disparity_focal_px`)."""
+        return self.disparity_focal_px * self.device.baseline_m
 
     @property
     def ideal(self) -> np.ndarray:

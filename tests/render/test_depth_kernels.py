@@ -7,6 +7,8 @@ chains, on random scenes.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -90,7 +92,9 @@ def scene(seed: int, intrinsics: Intrinsics = SMALL) -> np.ndarray:
 
 def state_of(depth: np.ndarray, intrinsics: Intrinsics = SMALL, sensor=KINECT,
              **extra) -> DepthState:
-    return DepthState(depth, intrinsics, sensor.device,
+    # The small test image is the device's own camera (its disparity takes the image's f).
+    device = dataclasses.replace(sensor.device, disparity_focal_px=None)
+    return DepthState(depth, intrinsics, device,
                       enabled_stages=frozenset(s.name for s in sensor.depth_stages if s.enabled),
                       **extra)
 
@@ -235,6 +239,22 @@ def test_quantisation_stages_equal_reference(seed):
     depth = scene(seed)
     assert same_bits(*run_pair(disparity_quantisation, disparity_quantisation_reference, depth))
     assert same_bits(*run_pair(millimetre_output, millimetre_output_reference, depth))
+
+
+def test_quantisation_takes_the_devices_focal_length_on_another_image():
+    # The Kinect v1's device (disparity focal 571 px) on the small image: the compiled and
+    # reference passes agree, and the levels are the device's, not the image's (f 145).
+    depth = scene(0)
+    out = []
+    for fn in (disparity_quantisation, disparity_quantisation_reference):
+        state = DepthState(depth, SMALL, KINECT.device)
+        fn(state, np.random.default_rng(0))
+        out.append(state.depth)
+    assert same_bits(*out)
+    z = out[0][out[0] > 0]
+    disparity = KINECT.device.disparity_focal_px * KINECT.device.baseline_m / z
+    steps = disparity / KINECT.device.disparity_step_px
+    assert np.abs(steps - np.rint(steps)).max() < 1e-3
 
 
 @pytest.mark.parametrize("seed", range(3))

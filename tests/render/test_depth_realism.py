@@ -14,7 +14,7 @@ from benchmarks.realism.signatures import REAL_RANGES, depth_signatures
 from render.bop import to_uint16_mm
 from render.depth_png import kinect_v1_depth_chain
 from render.registration import perturbed_extrinsic, register_depth
-from render.sensors import get_sensor, simulate_depth
+from render.sensors import KINECT_V1_DEPTH_FOCAL_PX, get_sensor, simulate_depth
 from sim.camera import Intrinsics
 
 KINECT = get_sensor("kinect_v1")
@@ -160,14 +160,22 @@ def test_range_continues_past_4m_with_growing_noise(room_frame):
 
 def test_png_chain_of_a_registered_frame_runs_in_the_depth_camera(tmp_path):
     # Given a registered frame's colour intrinsics (TUM fr1, f 517), the chain quantises in
-    # the IR camera (C = 571 * 0.075 * 8 = 343, real 342) and registers back; run on the
-    # colour intrinsics as if they were the depth camera's, C would be 517 * 0.6 = 310.
+    # the IR camera (C = 571 * 0.075 * 8 = 343, real 342) and registers back.
     png = to_uint16_mm(room(TUM))
     out = kinect_v1_depth_chain(png, TUM, seed=0, registered=True) / 1000.0
     sig = signatures(out, TUM)
     assert_in_real_range(sig, "C", "acf_1", "acf_3", "acf_5")
+
+
+def test_png_chain_keeps_the_devices_levels_on_another_cameras_image():
+    # Run on the colour intrinsics as if they were the depth camera's, the levels are still
+    # the device's (its firmware's f b / s, 571 * 0.075 * 8 = 343): quantising with the
+    # image's f gave 517 * 0.6 = 310, outside the real frames' 342-351.
+    png = to_uint16_mm(room(TUM))
     naive = kinect_v1_depth_chain(png, TUM, seed=0) / 1000.0
-    assert signatures(naive, TUM)["C"] == pytest.approx(517.3 * 0.075 * 8, rel=0.03)
+    assert signatures(naive, TUM)["C"] == pytest.approx(KINECT_V1_DEPTH_FOCAL_PX * 0.075 * 8,
+                                                        rel=0.01)
+    assert_in_real_range(signatures(naive, TUM), "C")
 
 
 def test_png_chain_narrows_shadows_for_registration():
