@@ -31,6 +31,8 @@ mask per ground-truth entry (an image without entries has empty ground truth).
 its ``visib_fract`` (the share of each object visible) into ``metadata["visib_fract"]``.
 - :func:`load_bop_frame`: one image as the plain arrays recognition takes (:class:`BopFrame`:
   NaN where the depth is invalid, the visible masks only).
+- :class:`BopSceneFiles`: one image at a time as stored (:class:`BopImage`: colour and
+  masks optional, the JSON entries kept), for tools that carry a scene over.
 """
 
 from __future__ import annotations
@@ -52,9 +54,9 @@ from sim.configfile import short_repr
 from sim.serialize import atomic_write_bytes, read_json, write_json
 from sim.transforms import invert
 
-__all__ = ["PATHS", "BopFrame", "bop_image_ids", "from_uint16_mm", "load_bop", "load_bop_frame",
-           "load_bop_scene", "models_info", "read_bop_scene", "scene_path", "to_uint16_mm",
-           "write_bop_scene"]
+__all__ = ["PATHS", "BopFrame", "BopImage", "BopSceneFiles", "bop_image_ids", "from_uint16_mm",
+           "load_bop", "load_bop_frame", "load_bop_scene", "models_info", "png_bytes",
+           "read_bop_scene", "scene_path", "to_uint16_mm", "write_bop_scene"]
 
 log = logging.getLogger(__name__)
 
@@ -111,7 +113,8 @@ def from_uint16_mm(raw: np.ndarray, depth_scale: float = 1.0) -> np.ndarray:
     return (np.asarray(raw).astype(np.float64) * depth_scale / 1000).astype(np.float32)
 
 
-def _png_bytes(image: np.ndarray) -> bytes:
+def png_bytes(image: np.ndarray) -> bytes:
+    """The PNG file of an image (uint8 colour or mask, uint16 depth) as bytes."""
     buffer = io.BytesIO()
     iio.imwrite(buffer, image, extension=".png")
     return buffer.getvalue()
@@ -260,15 +263,15 @@ def _colour(folder: Path, im: int) -> np.ndarray:
     return rgb[..., :3]
 
 
-def _depth_raw(folder: Path, im: int, shape: tuple[int, int]) -> np.ndarray:
+def _depth_raw(folder: Path, im: int, shape: tuple[int, int] | None) -> np.ndarray:
     """(H, W) stored depth units of image ``im`` (a single-channel integer PNG of the colour
-    image's size ``shape``)."""
+    image's size ``shape``; any size when ``shape`` is None: a scene without colour)."""
     path = _find_image(folder, im)
     raw = read_image(path, "depth image")
     if raw.ndim != 2 or raw.dtype.kind not in "ui":
         raise ValueError(f"{path}: a depth image must be one channel of integers (uint16), "
                          f"got {raw.dtype} with shape {raw.shape}")
-    if raw.shape != shape:
+    if shape is not None and raw.shape != shape:
         raise ValueError(f"{path}: depth is {raw.shape[1]} x {raw.shape[0]} pixels, the colour "
                          f"image is {shape[1]} x {shape[0]}")
     return raw
@@ -292,17 +295,25 @@ def _gt_masks(scene_dir: Path, im: int, count: int, shape: tuple[int, int]) -> t
     entry; a kind whose files are all absent is None (real data often has visible masks
     only). ValueError when some masks of a kind are missing, when an entry has no mask of
     either kind, or when a mask is not binary or not of the image's ``shape``."""
+    out = _optional_masks(scene_dir, im, count, shape)
+    if out[0] is None and out[1] is None:
+        raise ValueError(f"{scene_dir / PATHS['mask_visib'].format(im=im, gt=0)}: ground-truth "
+                         f"mask missing (image {im} has {count} entries in scene_gt.json and "
+                         "no mask/ or mask_visib/ file for any): every object would score as "
+                         "missed; restore the masks, or remove the entries from scene_gt.json")
+    return out[0], out[1]
+
+
+def _optional_masks(scene_dir: Path, im: int, count: int, shape: tuple[int, int]) -> tuple[
+        np.ndarray | None, np.ndarray | None]:
+    """(count, H, W) bool ``mask`` and ``mask_visib`` of image ``im``, a kind whose files are
+    all absent None (see :func:`_gt_masks`)."""
     out = []
     for kind in ("mask", "mask_visib"):
         paths = [scene_dir / PATHS[kind].format(im=im, gt=gt) for gt in range(count)]
         present = _check_masks_complete(paths, kind)
         out.append(np.stack([read_mask(p, shape) for p in paths]) if present and paths
                    else np.zeros((0, *shape), bool) if present else None)
-    if out[0] is None and out[1] is None:
-        raise ValueError(f"{scene_dir / PATHS['mask_visib'].format(im=im, gt=0)}: ground-truth "
-                         f"mask missing (image {im} has {count} entries in scene_gt.json and "
-                         "no mask/ or mask_visib/ file for any): every object would score as "
-                         "missed; restore the masks, or remove the entries from scene_gt.json")
     return out[0], out[1]
 
 
@@ -380,12 +391,12 @@ def write_bop_scene(frames: list[Frame], root: str | os.PathLike, split: str = "
     cams, gts, infos, metas = {}, {}, {}, {}
     for im, frame in zip(ids, frames, strict=True):
         depth = to_uint16_mm(frame.depth_registered, depth_scale)
-        atomic_write_bytes(scene_dir / PATHS["rgb"].format(im=im), _png_bytes(frame.rgb))
-        atomic_write_bytes(scene_dir / PATHS["depth"].format(im=im), _png_bytes(depth))
+        atomic_write_bytes(scene_dir / PATHS["rgb"].format(im=im), png_bytes(frame.rgb))
+        atomic_write_bytes(scene_dir / PATHS["depth"].format(im=im), png_bytes(depth))
         for gt, (full, visib) in enumerate(zip(frame.masks, frame.masks_visib, strict=True)):
             for kind, mask in (("mask", full), ("mask_visib", visib)):
                 atomic_write_bytes(scene_dir / PATHS[kind].format(im=im, gt=gt),
-                                   _png_bytes(mask.astype(np.uint8) * 255))
+                                   png_bytes(mask.astype(np.uint8) * 255))
         w2c = invert(frame.world_from_camera)
         cams[str(im)] = {"cam_K": frame.rgb_intrinsics.K.ravel().tolist(),
                          "depth_scale": float(depth_scale),
@@ -644,3 +655,99 @@ def load_bop_frame(scene_dir: str | os.PathLike, im_id: int | None = None) -> Bo
     pose = frame.world_from_camera.copy() if "cam_R_w2c" in cams[int(im_id)] else None
     return BopFrame(frame.rgb.copy(), depth, frame.rgb_intrinsics.K, list(masks),
                     list(frame.obj_ids), pose, int(im_id))
+
+
+# ---- one image as stored, for tools that carry a scene over ---------------------------------
+
+@dataclass
+class BopImage:
+    """One image of a BOP scene as stored: colour and masks optional, the JSON entries kept.
+
+    Attributes
+    ----------
+    im_id : int
+    rgb : (H, W, 3) uint8 or None
+        None when the scene has no colour folder.
+    depth : (H, W) float32
+        Metres, 0 = no data.
+    intrinsics : Intrinsics
+    depth_scale : float
+        Millimetres per stored depth unit, as ``scene_camera.json`` gives it (default 1).
+    camera : dict
+        The image's ``scene_camera.json`` entry as stored.
+    gt : list of dict
+        Its ``scene_gt.json`` entries as stored (checked; empty without the file).
+    masks, masks_visib : (N, H, W) bool or None
+        One per ``gt`` entry; None when the scene has no files of that kind.
+    files : list of Path
+        Every image file read (colour, depth, masks).
+    """
+
+    im_id: int
+    rgb: np.ndarray | None
+    depth: np.ndarray
+    intrinsics: Intrinsics
+    depth_scale: float
+    camera: dict
+    gt: list
+    masks: np.ndarray | None
+    masks_visib: np.ndarray | None
+    files: list
+
+
+class BopSceneFiles:
+    """One BOP scene folder: its ``scene_camera.json`` and ``scene_gt.json`` parsed once,
+    its images read one at a time (:meth:`read`), every file checked as
+    :func:`load_bop_scene` checks it. Unlike a :class:`render.frame.Frame`, an image may
+    lack colour (no ``rgb/`` or ``gray/`` folder) and its ground truth may lack masks
+    (BlenderProc's ``train_pbr`` sets without ``mask/`` and ``mask_visib/``).
+
+    Parameters
+    ----------
+    scene_dir : path
+        ``<split>/<scene_id:06d>``.
+    """
+
+    def __init__(self, scene_dir: str | os.PathLike) -> None:
+        self.scene_dir = Path(scene_dir)
+        self.camera_path, self.cameras, self.gt_path, self.gts = _scene_files(self.scene_dir)
+        self.colour_dir = next((self.scene_dir / d for d in COLOUR_DIRS
+                                if (self.scene_dir / d).is_dir()), None)
+
+    @property
+    def image_ids(self) -> list[int]:
+        """The image ids ``scene_camera.json`` lists, ascending."""
+        return sorted(self.cameras)
+
+    def read(self, im: int) -> BopImage:
+        """Image ``im``: colour (when the scene has it), depth of the colour image's size,
+        the camera entry and the ground truth with the masks present.
+
+        Raises
+        ------
+        ValueError, FileNotFoundError
+            One line naming the file: an image id ``scene_camera.json`` does not list, a
+            missing or unreadable image, a depth image of another size than the colour
+            image, a camera or ground-truth entry of the wrong form, masks only partly
+            present or of the wrong size.
+        """
+        if im not in self.cameras:
+            raise ValueError(f"{self.camera_path}: lists no image {im}")
+        files = []
+        rgb = None
+        if self.colour_dir is not None:
+            files.append(_find_image(self.colour_dir, im))
+            rgb = _colour(self.colour_dir, im)
+        files.append(_find_image(self.scene_dir / "depth", im))
+        raw = _depth_raw(self.scene_dir / "depth", im, None if rgb is None else rgb.shape[:2])
+        h, w = raw.shape
+        k, depth_scale, _ = _camera(self.cameras[im], self.camera_path, im, (w, h))
+        entries = self.gts.get(im, [])
+        _ground_truth(entries, self.gt_path, im)
+        masks, visib = _optional_masks(self.scene_dir, im, len(entries), (h, w))
+        for kind, present in (("mask", masks), ("mask_visib", visib)):
+            if present is not None:
+                files += [self.scene_dir / PATHS[kind].format(im=im, gt=gt)
+                          for gt in range(len(entries))]
+        return BopImage(im, rgb, from_uint16_mm(raw, depth_scale), k, depth_scale,
+                        dict(self.cameras[im]), list(entries), masks, visib, files)

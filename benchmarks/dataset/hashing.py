@@ -1,4 +1,5 @@
-"""Content hash of a scene folder: SHA-256 over its files' sorted relative paths and bytes."""
+"""Content hash of a scene folder (or of named files under a folder): SHA-256 over the files'
+sorted relative paths and bytes."""
 
 from __future__ import annotations
 
@@ -23,16 +24,35 @@ def hash_scene_dir(folder: str | os.PathLike) -> tuple[str, int, int]:
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"no such scene folder: {folder}")
-    paths = sorted((p for p in folder.rglob("*") if p.is_file()),
-                   key=lambda p: p.relative_to(folder).as_posix())
+    paths = [p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()]
+    return hash_files(folder, paths)
+
+
+def hash_files(root: str | os.PathLike, paths) -> tuple[str, int, int]:
+    """Hash the files ``paths`` (relative POSIX paths under ``root``) as
+    :func:`hash_scene_dir` hashes a folder's: each contributes its path, a NUL, its size as
+    8 little-endian bytes and its bytes, in sorted path order.
+
+    Returns
+    -------
+    (hex digest, number of files, total bytes)
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming a file that is not there.
+    """
+    root = Path(root)
     digest = hashlib.sha256()
     total = 0
-    for path in paths:
+    names = sorted(set(paths))
+    for name in names:
+        path = root / name
         size = path.stat().st_size
-        digest.update(path.relative_to(folder).as_posix().encode("utf-8") + b"\0")
+        digest.update(name.encode("utf-8") + b"\0")
         digest.update(size.to_bytes(8, "little"))
         with open(path, "rb") as fh:
             while chunk := fh.read(_CHUNK):
                 digest.update(chunk)
         total += size
-    return digest.hexdigest(), len(paths), total
+    return digest.hexdigest(), len(names), total

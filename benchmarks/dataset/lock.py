@@ -13,8 +13,9 @@ LOCK = ".lock"
 
 
 @contextlib.contextmanager
-def dataset_lock(out: Path) -> Iterator[None]:
-    """Hold ``<out>/.lock`` exclusively (``flock``) while the block runs.
+def dataset_lock(out: Path, command: str = "ycbgap dataset") -> Iterator[None]:
+    """Hold ``<out>/.lock`` exclusively (``flock``) while the block runs (``command`` names
+    the holder in the error).
 
     Raises
     ------
@@ -28,7 +29,7 @@ def dataset_lock(out: Path) -> Iterator[None]:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise RuntimeError(f"{out} is in use by another ycbgap dataset run (it holds {path}): "
+            raise RuntimeError(f"{out} is in use by another {command} run (it holds {path}): "
                                "wait for it to end, or use another --out") from None
         yield
     finally:

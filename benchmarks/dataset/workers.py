@@ -32,7 +32,9 @@ PR_SET_PDEATHSIG = 1
 _MAKERS: dict[str, SceneMaker] = {}
 
 
-def _one_thread() -> None:
+def one_thread() -> None:
+    """Run this process single-threaded (:data:`THREAD_ENV`, the BLAS and OpenMP pools,
+    torch)."""
     for name, value in THREAD_ENV.items():
         os.environ.setdefault(name, value)
     threadpool_limits(1)
@@ -40,20 +42,24 @@ def _one_thread() -> None:
         sys.modules["torch"].set_num_threads(1)
 
 
-def _maker(config_json: dict) -> SceneMaker:
+def scene_maker(config_json: dict) -> SceneMaker:
     """This process's SceneMaker of a configuration (built on first use)."""
     key = dumps(config_json)  # validated once per process, not once per scene
     if key not in _MAKERS:
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-        _one_thread()
+        one_thread()
         _MAKERS[key] = SceneMaker(DatasetConfig.from_json(config_json))
     return _MAKERS[key]
 
 
-def init_worker(config_json: dict, parent: int) -> None:
-    """Set up a local worker process: end with ``parent``, build the SceneMaker."""
+def init_worker(setup, payload, parent: int) -> None:
+    """Set up a local worker process: end with ``parent``, then ``setup(payload)`` (the
+    dataset's builds the SceneMaker) or, without one, one thread."""
     _end_with_parent(parent)
-    _maker(config_json)
+    if setup is None:
+        one_thread()
+    else:
+        setup(payload)
 
 
 def _end_with_parent(parent: int) -> None:
@@ -78,4 +84,4 @@ def _watch_parent(parent: int) -> None:
 
 def make_scene_task(config_json: dict, out: str, index: int) -> dict:
     """Make one scene (the unit of work of every back end)."""
-    return _maker(config_json).make(out, index)
+    return scene_maker(config_json).make(out, index)
