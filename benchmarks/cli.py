@@ -25,6 +25,7 @@ COMMANDS = (
     "benchmarks.commands.evaluate",
     "benchmarks.commands.realism",
     "benchmarks.commands.twin",
+    "benchmarks.commands.sensorise",
     "benchmarks.bench",
 )
 

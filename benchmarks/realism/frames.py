@@ -111,7 +111,9 @@ def _tum_family(root: Path) -> tuple[str, str] | None:
     return None
 
 
-def _known_intrinsics(root: Path) -> tuple[Intrinsics, str] | None:
+def known_intrinsics(root: Path) -> tuple[Intrinsics, str] | None:
+    """The TUM colour intrinsics a folder's name gives (``rgbd_dataset_freiburg1_desk``:
+    fr1), and what says so; None for any other name."""
     known = _tum_family(root)
     if known is None:
         return None
@@ -203,7 +205,7 @@ def _bare_pair(root: Path, intrinsics: tuple | None, depth_scale: float | None) 
     """A folder holding one colour image and ``depth.png`` (the shared TUM frame's layout)."""
     colour = next(root / n for n in BARE_COLOUR if (root / n).is_file())
     depth_path = root / BARE_DEPTH[0]
-    known = _known_intrinsics(root)
+    known = known_intrinsics(root)
     if intrinsics is None and known is None:
         raise ValueError(f"{root}: no intrinsics file and no known dataset name; pass "
                          "--intrinsics fx,fy,cx,cy (and --depth-scale, units per metre)")
@@ -289,8 +291,8 @@ def _listing(root: Path, intrinsics: tuple | None, depth_scale: float | None) ->
     k = None
     if intrinsics is not None:
         k = Intrinsics(*rgbd_folder_size(root), *intrinsics)
-    elif _known_intrinsics(root):
-        k = _known_intrinsics(root)[0]
+    elif known_intrinsics(root):
+        k = known_intrinsics(root)[0]
     reads = [functools.partial(_rgbd_image, root, depth_scale, k, name) for name in rgbd_folder_names(root)]
     return reads, "RGB-D folder", "pass --depth-scale UNITS (depth units per metre)"
 
