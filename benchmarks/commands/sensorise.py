@@ -29,7 +29,8 @@ def register(subparsers) -> None:
     parser.add_argument("--in", dest="input", type=Path, metavar="DATASET",
                         help="the dataset: a BOP root, split or scene; a TUM or Open3D folder; "
                              "a folder of .npz files (or one); <name>_depth.npy files")
-    parser.add_argument("--sensor", choices=SENSORS, help="the sensor to put on the frames")
+    parser.add_argument("--sensor", metavar="NAME",
+                        help=f"the sensor to put on the frames: {', '.join(SENSORS)}")
     parser.add_argument("--out", type=out_dir, metavar="DIR", help="the output BOP set")
     parser.add_argument("--seed", type=non_negative_int, default=0, metavar="S",
                         help="run seed (default 0); each frame's seed comes from it and the "

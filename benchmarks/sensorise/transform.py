@@ -14,9 +14,9 @@ import hashlib
 import numpy as np
 
 import render
+from render.depth.dropouts import range_dropout
 from render.sensors import SensorConfig, get_sensor
 from render.stages import stage_parameters
-from render.depth.dropouts import range_dropout
 
 #: The sensors ``ycbgap sensorise`` takes.
 SENSORS = ("kinect_v1", "xtion", "kinect_v2")
