@@ -29,6 +29,7 @@ from sensorise_standin import (
 import render
 from benchmarks.cli import main
 from benchmarks.sensorise import frame_seed, read_manifest, sensorise_dataset, transform, verify
+from benchmarks.sensorise.writer import resample_masks
 from render.bop import from_uint16_mm
 from render.sensors import get_sensor
 
@@ -242,3 +243,26 @@ def test_ray_gives_the_same_bytes(train_pbr, reference, tmp_path):
     finally:
         ray.shutdown()
     assert tree(out) == tree(reference)
+
+
+def test_masks_follow_a_sensor_image_of_another_size():
+    """A transform that returns another grid (the sensor's own resolution) gets the masks
+    resampled to it: the same rays, nearest pixel."""
+    mask = box_mask(0)[None]
+    assert resample_masks(mask, K, K, (48, 64)) is mask
+    half = np.diag([0.5, 0.5, 1.0]) @ K
+    half[:2, 2] = (K[:2, 2] + 0.5) / 2 - 0.5  # pixel centres of a half-size image
+    small = resample_masks(mask, K, half, (24, 32))
+    assert small.shape == (1, 24, 32)
+    np.testing.assert_array_equal(small[0], mask[0][::2, ::2] | mask[0][1::2, 1::2])
+
+
+@pytest.mark.skipif(getattr(render, "sensorise", None) is None,
+                    reason="render.sensorise is not in this build yet (its stand-in runs above)")
+def test_the_command_runs_render_sensorise(train_pbr, tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["sensorise", "--in", str(train_pbr), "--sensor", "kinect_v1", "--out", str(out),
+            "--no-progress", "--verify"]
+    assert main(args) == 0
+    assert "3 of 3 frame(s) match the manifest" in capsys.readouterr().out
+    assert read_manifest(out)["config"]["transform"] == "render.sensorise"
