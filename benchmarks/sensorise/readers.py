@@ -10,7 +10,7 @@ Layouts (:func:`open_input` tells them apart):
   of the image's ``depth_scale`` millimetres (``scene_camera.json``; BlenderProc writes 0.1);
   ``cam_K`` per image; ``scene_gt.json``, ``mask/`` and ``mask_visib/`` optional and carried
   over. Read by :class:`render.bop.BopSceneFiles`.
-- **TUM RGB-D / Open3D folders**: read by :func:`render.loaders.load_rgbd_folder` (TUM's
+- **TUM RGB-D / Open3D folders**: read by :class:`render.loaders.RgbdFolder` (TUM's
   5000 depth units per metre, Open3D's intrinsics JSON); a TUM folder without an intrinsics
   file takes its camera from ``--intrinsics fx,fy,cx,cy`` or from its name
   (``rgbd_dataset_freiburg1_*``: fr1, :func:`benchmarks.realism.frames.known_intrinsics`).
@@ -37,7 +37,7 @@ import numpy as np
 from benchmarks.realism.frames import known_intrinsics
 from render.bop import BopSceneFiles
 from render.image_file import require_regular_file
-from render.loaders import load_rgbd_folder, rgbd_folder_names, rgbd_folder_size
+from render.loaders import RgbdFolder, rgbd_folder_size
 from render.loaders.rgbd_folder import COLOUR_DIRS as RGBD_COLOUR_DIRS
 from render.loaders.rgbd_folder import INTRINSICS_FILES
 from sim.camera import Intrinsics
@@ -163,33 +163,32 @@ class RgbdFolderInput:
 
     def __init__(self, root: Path, intrinsics: tuple | None) -> None:
         self.root = root
-        self.names = rgbd_folder_names(root)
-        if not self.names:
-            raise ValueError(f"{root}: no colour/depth pairs")
-        self.k = None
+        k = None
         if intrinsics is not None:
-            width, height = rgbd_folder_size(root)
-            self.k = Intrinsics(width, height, *intrinsics)
+            k = Intrinsics(*rgbd_folder_size(root), *intrinsics)
         elif not any((root / f).is_file() for f in INTRINSICS_FILES):
             known = known_intrinsics(root)
             if known is None:
                 raise ValueError(f"{root}: no intrinsics file (one of {INTRINSICS_FILES}) and no "
                                  "TUM sequence name: pass --intrinsics fx,fy,cx,cy")
-            self.k = known[0]
+            k = known[0]
+        self.folder = RgbdFolder(root, intrinsics=k)  # listed once
+        if not self.folder.pairs:
+            raise ValueError(f"{root}: no colour/depth pairs")
 
     def refs(self) -> Iterator[FrameRef]:
-        for im, name in enumerate(self.names):
+        for im, name in enumerate(self.folder.names):
             yield FrameRef(name, FLAT_SPLIT, 0, im, (name,))
 
     def firsts(self) -> Iterator[FrameRef]:
         yield next(self.refs())
 
     def read(self, ref: FrameRef) -> InputFrame:
-        frame = next(load_rgbd_folder(self.root, intrinsics=self.k, names=[ref.location[0]]))
-        scale = frame.metadata.get("depth_scale_per_m")
+        frame = self.folder.read(ref.location[0])
         return InputFrame(np.asarray(frame.rgb), np.asarray(frame.depth, np.float32),
                           frame.rgb_intrinsics.K, f"{self.root}: frame {ref.key}",
-                          f"read at {scale:g} depth units per metre")
+                          f"read at {self.folder.scale:g} depth units per metre, "
+                          f"{self.folder.source}")
 
 
 class NumpyInput:

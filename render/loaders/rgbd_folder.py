@@ -218,34 +218,69 @@ def load_rgbd_folder(root: str | os.PathLike, depth_scale: float | None = None,
         outside the distances an RGB-D sensor measures
         (:data:`render.depth_units.PLAUSIBLE_MEDIAN_DEPTH_M`: the depth scale is wrong).
     """
-    root = Path(root)
-    tum = (root / "rgb.txt").is_file() and (root / "depth.txt").is_file()
-    json_path = next((root / f for f in INTRINSICS_FILES if (root / f).is_file()), None)
-    json_scale = None
-    if intrinsics is None:
-        if json_path is None:
-            raise FileNotFoundError(f"{root}: no intrinsics JSON (one of {INTRINSICS_FILES}); "
-                                    "pass intrinsics=")
-        intrinsics, json_scale = read_intrinsics_json(json_path)
-    elif json_path is not None:
-        json_scale = read_intrinsics_json(json_path)[1]
-    if depth_scale is not None:
-        scale = depth_scale_value(depth_scale, "depth_scale (depth units per metre)")
-        source = "the depth scale given"
-    elif json_scale is not None:
-        scale, source = json_scale, f"depth_scale of {json_path.name}"
-    else:
-        scale = TUM_DEPTH_SCALE if tum else OPEN3D_DEPTH_SCALE
-        source = "TUM's convention" if tum else "the default, millimetres"
-    pairs = _pairs(root, max_difference_s)
+    folder = RgbdFolder(root, depth_scale, intrinsics, max_difference_s)
+    pairs = folder.pairs
     if names is not None:
         wanted = set(names)
         unknown = sorted(wanted - {p.name for p in pairs})
         if unknown:
-            raise ValueError(f"{root}: no frame named {unknown[0]!r}")
+            raise ValueError(f"{folder.root}: no frame named {unknown[0]!r}")
         pairs = [p for p in pairs if p.name in wanted]
     for pair in pairs:
-        yield _read_pair(pair, intrinsics, scale, source, tum)
+        yield folder.read_pair(pair)
+
+
+class RgbdFolder:
+    """An RGB-D folder listed once (its pairs, intrinsics and depth scale), its frames read
+    one at a time by name (:meth:`read`): what :func:`load_rgbd_folder` does, for a reader
+    that takes frames in any order without listing the folder again for each.
+
+    Parameters
+    ----------
+    root, depth_scale, intrinsics, max_difference_s
+        As :func:`load_rgbd_folder` takes them (and checked as it checks them).
+    """
+
+    def __init__(self, root: str | os.PathLike, depth_scale: float | None = None,
+                 intrinsics: Intrinsics | None = None,
+                 max_difference_s: float = TUM_MAX_DIFFERENCE_S) -> None:
+        root = Path(root)
+        tum = (root / "rgb.txt").is_file() and (root / "depth.txt").is_file()
+        json_path = next((root / f for f in INTRINSICS_FILES if (root / f).is_file()), None)
+        json_scale = None
+        if intrinsics is None:
+            if json_path is None:
+                raise FileNotFoundError(f"{root}: no intrinsics JSON (one of {INTRINSICS_FILES}); "
+                                        "pass intrinsics=")
+            intrinsics, json_scale = read_intrinsics_json(json_path)
+        elif json_path is not None:
+            json_scale = read_intrinsics_json(json_path)[1]
+        if depth_scale is not None:
+            scale = depth_scale_value(depth_scale, "depth_scale (depth units per metre)")
+            source = "the depth scale given"
+        elif json_scale is not None:
+            scale, source = json_scale, f"depth_scale of {json_path.name}"
+        else:
+            scale = TUM_DEPTH_SCALE if tum else OPEN3D_DEPTH_SCALE
+            source = "TUM's convention" if tum else "the default, millimetres"
+        self.root, self.tum, self.intrinsics = root, tum, intrinsics
+        self.scale, self.source = scale, source
+        self.pairs = _pairs(root, max_difference_s)
+        self._by_name = {p.name: p for p in self.pairs}
+
+    @property
+    def names(self) -> list[str]:
+        """The frames' names in reading order (:func:`rgbd_folder_names`)."""
+        return [p.name for p in self.pairs]
+
+    def read(self, name: str) -> Frame:
+        """The frame called ``name``; ValueError naming the folder when it has none."""
+        if name not in self._by_name:
+            raise ValueError(f"{self.root}: no frame named {name!r}")
+        return self.read_pair(self._by_name[name])
+
+    def read_pair(self, pair: _Pair) -> Frame:
+        return _read_pair(pair, self.intrinsics, self.scale, self.source, self.tum)
 
 
 def _read_pair(pair: _Pair, intrinsics: Intrinsics, scale: float, source: str, tum: bool) -> Frame:
