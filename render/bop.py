@@ -113,10 +113,19 @@ def from_uint16_mm(raw: np.ndarray, depth_scale: float = 1.0) -> np.ndarray:
     return (np.asarray(raw).astype(np.float64) * depth_scale / 1000).astype(np.float32)
 
 
-def png_bytes(image: np.ndarray) -> bytes:
-    """The PNG file of an image (uint8 colour or mask, uint16 depth) as bytes."""
+def png_bytes(image: np.ndarray, compress_level: int | None = None) -> bytes:
+    """The PNG file of an image (uint8 colour or mask, uint16 depth) as bytes.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3) array
+    compress_level : int, optional
+        zlib level 0-9 (Pillow's); default Pillow's own. Level 1 encodes a 640x480 frame's
+        colour and depth several times faster, in files about a tenth larger.
+    """
     buffer = io.BytesIO()
-    iio.imwrite(buffer, image, extension=".png")
+    options = {} if compress_level is None else {"compress_level": int(compress_level)}
+    iio.imwrite(buffer, image, extension=".png", **options)
     return buffer.getvalue()
 
 

@@ -27,6 +27,9 @@ from sim.serialize import dumps, read_json, write_json
 from .readers import FrameRef, InputFrame
 
 PARTIAL = ".partial"
+#: zlib level of the PNGs written (1: the fastest that compresses; encoding at the default
+#: level cost several times the sensor chains on a 640x480 frame).
+PNG_LEVEL = 1
 #: Each frame's own record, inside its scene folder.
 FRAME_JSON = "ycbgap_sensorise/{im:06d}.json"
 VALID = "valid/{im:06d}.png"
@@ -70,20 +73,24 @@ def _checked(sensed, shape_in: tuple[int, int]) -> tuple[np.ndarray, np.ndarray,
     return depth, valid, k
 
 
+def _png(image: np.ndarray) -> bytes:
+    return png_bytes(image, PNG_LEVEL)
+
+
 def frame_files(ref: FrameRef, frame: InputFrame, sensed, depth_scale: float,
                 seed: int) -> dict[str, bytes]:
     """The files of one sensorised frame, by path relative to its scene folder."""
     depth, valid, k = _checked(sensed, frame.depth.shape)
     shape = depth.shape
     im = ref.im_id
-    files = {PATHS["depth"].format(im=im): png_bytes(to_uint16_mm(depth, depth_scale)),
-             VALID.format(im=im): png_bytes((valid & (depth > 0)).astype(np.uint8) * 255)}
+    files = {PATHS["depth"].format(im=im): _png(to_uint16_mm(depth, depth_scale)),
+             VALID.format(im=im): _png((valid & (depth > 0)).astype(np.uint8) * 255)}
     if sensed.rgb is not None:
-        files[PATHS["rgb"].format(im=im)] = png_bytes(np.asarray(sensed.rgb, dtype=np.uint8))
+        files[PATHS["rgb"].format(im=im)] = _png(np.asarray(sensed.rgb, dtype=np.uint8))
     for kind, masks in (("mask", frame.masks), ("mask_visib", frame.masks_visib)):
         moved = resample_masks(masks, frame.K, k, shape)
         for gt, mask in enumerate(() if moved is None else moved):
-            files[PATHS[kind].format(im=im, gt=gt)] = png_bytes(mask.astype(np.uint8) * 255)
+            files[PATHS[kind].format(im=im, gt=gt)] = _png(mask.astype(np.uint8) * 255)
     camera = {"cam_K": k.ravel().tolist(), "depth_scale": float(depth_scale),
               "width": int(shape[1]), "height": int(shape[0]), **frame.camera}
     record = {"key": ref.key, "seed": int(seed), "files": sorted(files), "camera": camera,
