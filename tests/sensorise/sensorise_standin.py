@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,8 @@ W, H = 64, 48
 K = np.array([[60.0, 0.0, 31.5], [0.0, 60.0, 23.5], [0.0, 0.0, 1.0]])
 #: A frame key the failing stand-in refuses (set in the environment, read in each worker).
 FAIL_ENV = "YCBGAP_TEST_SENSORISE_FAIL"
+#: Seconds the slow stand-in waits per frame (set in the environment).
+SLEEP_ENV = "YCBGAP_TEST_SENSORISE_SLEEP"
 
 
 @dataclass
@@ -52,6 +55,12 @@ def failing_sensorise(rgb, depth, K, sensor, seed, *, masks=None, colour_space="
     marker = os.environ.get(FAIL_ENV)
     if marker and np.array_equal(np.load(marker), depth):
         raise ValueError("planted failure on this frame")
+    return standin_sensorise(rgb, depth, K, sensor, seed, masks=masks)
+
+
+def slow_sensorise(rgb, depth, K, sensor, seed, *, masks=None, colour_space="srgb"):
+    """The stand-in after waiting :data:`SLEEP_ENV` seconds (so a run can be killed part way)."""
+    time.sleep(float(os.environ.get(SLEEP_ENV, "0")))
     return standin_sensorise(rgb, depth, K, sensor, seed, masks=masks)
 
 
