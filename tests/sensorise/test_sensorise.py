@@ -266,3 +266,18 @@ def test_the_command_runs_render_sensorise(train_pbr, tmp_path, capsys):
     assert main(args) == 0
     assert "3 of 3 frame(s) match the manifest" in capsys.readouterr().out
     assert read_manifest(out)["config"]["transform"] == "render.sensorise"
+
+
+def test_train_pbr_without_masks_or_colour(tmp_path):
+    """Masks and colour are optional: ground truth without masks is carried over as it is,
+    and a scene without rgb/ is sensorised as depth alone."""
+    root = make_train_pbr(tmp_path / "in", frames=2, masks=False)
+    shutil.rmtree(root / SCENE / "rgb")
+    out = tmp_path / "out"
+    assert sensorise_dataset(root, out, "xtion", transform=standin_sensorise).generated == 2
+    scene = out / SCENE
+    assert not (scene / "rgb").exists() and not (scene / "mask").exists()
+    assert (scene / "depth" / "000001.png").is_file() and (scene / "valid" / "000001.png").is_file()
+    assert json.loads((scene / "scene_gt.json").read_text()) == \
+        json.loads((root / SCENE / "scene_gt.json").read_text())
+    assert verify(out).good
