@@ -86,3 +86,13 @@ def test_leave_one_out_settings_follow_the_config():
     full_set = effect_settings(quick(effects=("exposure", "depth_noise"), leave_one_out=True))
     assert full_set["without/exposure"] == ("depth_noise",) and full_set["all"] == ("exposure", "depth_noise")
     assert not any(k.startswith("without/") for k in effect_settings(quick(effects=("exposure", "depth_noise"))))
+
+
+@pytest.mark.parametrize("preset", sorted(attribution.PRESETS))
+def test_a_group_that_swaps_the_colour_cameras_intrinsics_says_so_in_its_name(preset):
+    from render.sensors import get_sensor
+
+    rig = get_sensor("ycb_rig")
+    for name, effects in attribution.PRESETS[preset].items():
+        swaps = hybrid_sensor(effects).rgb_intrinsics != rig.rgb_intrinsics
+        assert swaps == ("resolution" in name), (name, effects)

@@ -8,9 +8,10 @@ same scenes and light. :func:`jobs` plans one phase ``shapley/<coalition>`` per 
 (2^groups of them); :func:`section` turns their results into the Shapley table with scene
 intervals.
 
-Planned by the study's ``attribution`` key: ``"shapley"`` (the full study) is exact over the
-seven :data:`GROUPS` (128 settings of the effects phase's scenes), ``"shapley_quick"`` (the
-quick preset) exact over the four :data:`QUICK_GROUPS` (16 settings), ``"none"`` plans nothing.
+Planned by the study's ``attribution`` key: ``"shapley_quick"`` (both presets, the full study's
+included) is exact over the four :data:`QUICK_GROUPS` (16 settings of the effects phase's
+scenes), ``"shapley"`` (asked for in a configuration) exact over the seven :data:`GROUPS` (128
+settings), ``"none"`` plans nothing.
 Settings that equal an effects-phase setting (none, everything, one effect alone) are the
 same jobs and run once (:func:`benchmarks.study.pool.execute` runs each distinct job once).
 """
@@ -37,7 +38,8 @@ from ..shapley import MAX_EXACT, CachedGame, attribute
 
 #: Twelve effects in seven groups (2^7 = 128 settings for exact values): exposure and white
 #: balance alone (the automatic camera, the issue's suspects), the rest of the colour
-#: pipeline, raw noise with compression, and three groups of depth effects.
+#: pipeline, raw noise with compression, two groups of depth effects, and the device's
+#: resolution (both cameras' intrinsics) with its registration.
 GROUPS: dict[str, tuple[str, ...]] = {
     "exposure": ("exposure",),
     "white_balance": ("white_balance",),
@@ -47,13 +49,15 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "dropouts_shadow": ("ir_shadow_dropouts",),
     "resolution_registration": ("resolution", "registration"),
 }
-#: Four coarser groups for the quick study (2^4 = 16 settings).
+#: Four coarser groups (2^4 = 16 settings), what both presets run: the depth camera's effects
+#: travel with the device's resolution, which also gives the colour camera its own intrinsics
+#: (:func:`benchmarks.study.effects.hybrid_sensor`), hence the group's name.
 QUICK_GROUPS: dict[str, tuple[str, ...]] = {
     "exposure": ("exposure",),
     "white_balance": ("white_balance",),
     "colour_noise": ("illuminant_spectrum", "spectral_sensitivity", "colour_correction", "tone_curve",
                      "noise_demosaic", "compression"),
-    "depth_geometry": ("depth_noise", "ir_shadow_dropouts", "resolution", "registration"),
+    "depth_and_resolution": ("depth_noise", "ir_shadow_dropouts", "resolution", "registration"),
 }
 PRESETS = {"shapley": GROUPS, "shapley_quick": QUICK_GROUPS}
 
