@@ -70,6 +70,15 @@ def positive_float(text: str) -> float:
     return value
 
 
+def ray_address(text: str) -> str:
+    """An argparse type: where a Ray back end runs, ``auto``, ``local`` or a cluster's address
+    (``ray://head:10001``, ``head:6379``): any name without spaces, not empty."""
+    if not text.strip() or any(c.isspace() for c in text):
+        raise argparse.ArgumentTypeError(f"expected 'auto', 'local' or a cluster address such as "
+                                         f"ray://head:10001, got {text!r}")
+    return text
+
+
 #: argparse type: an integer >= 0 (seeds; 0 is a seed).
 non_negative_int = int_at_least(0, "a non-negative integer")
 #: argparse type: an integer >= 1 (counts, workers).

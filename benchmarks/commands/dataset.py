@@ -10,7 +10,7 @@ from tqdm import tqdm
 
 from benchmarks.dataset import load_config, repair_dataset, run_dataset, verify_dataset
 
-from .common import add_allow_untextured, add_sensor_profile, dataset_with_profile, out_dir, positive_int
+from .common import add_allow_untextured, add_sensor_profile, dataset_with_profile, out_dir, positive_int, ray_address
 
 
 def register(subparsers) -> None:
@@ -28,7 +28,7 @@ def register(subparsers) -> None:
     parser.add_argument("--workers", type=positive_int, default=1, metavar="N",
                         help="local worker processes, one renderer each (default 1); with "
                              "--ray local, the CPUs of the local Ray instance")
-    parser.add_argument("--ray", default=None, metavar="ADDRESS",
+    parser.add_argument("--ray", type=ray_address, default=None, metavar="ADDRESS",
                         help="run one Ray task per scene: 'auto' (the cluster this machine "
                              "belongs to), an address such as ray://head:10001, or 'local' "
                              "(start a local instance)")

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_sensor_profile, add_ycb_root, non_negative_int, out_dir, positive_int, study_with_profile
+from .common import (
+    add_sensor_profile,
+    add_ycb_root,
+    non_negative_int,
+    out_dir,
+    positive_int,
+    ray_address,
+    study_with_profile,
+)
 
 
 def register(subparsers) -> None:
@@ -26,7 +34,13 @@ def register(subparsers) -> None:
                              "by spaces or commas; overrides the configuration file's objects")
     add_sensor_profile(parser)
     parser.add_argument("--seed", type=non_negative_int, default=None, help="master seed (0 is a seed)")
-    parser.add_argument("--workers", type=positive_int, default=None, help="parallel render processes")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="parallel render processes; with --ray local, the CPUs of the local Ray instance")
+    parser.add_argument("--ray", type=ray_address, default=None, metavar="ADDRESS",
+                        help="run the scene bundles as Ray tasks (one CPU each): 'auto' (the cluster this "
+                             "machine belongs to), an address such as ray://head:10001, or 'local' (start a "
+                             "local instance); results as with --workers; a --sweep runs its studies side by "
+                             "side there")
     parser.add_argument("--sweep", nargs="+", default=None, metavar="KEY=V1,V2",
                         help="sensitivity to the assumptions: run the study once as configured and once per "
                              "value of each KEY (a configuration key such as s2_pose, table_albedo, "
@@ -59,12 +73,13 @@ def run(args) -> int:
     if args.sweep:
         from benchmarks.study import sensitivity  # lazy: the study's code, once the configuration is checked
 
-        document = sensitivity.run_sweep(config, sensitivity.parse_sweep(args.sweep), args.out, args.ycb_root)
+        document = sensitivity.run_sweep(config, sensitivity.parse_sweep(args.sweep), args.out, args.ycb_root,
+                                         ray=args.ray)
         for key, (lo, hi) in sensitivity.ranges(document).items():
             print(f"{key}: gap {pct(lo)} to {pct(hi)} points (baseline {pct(document['baseline']['gap'])})")
         print(f"wrote {Path(args.out) / 'sensitivity.md'}")
         return 0
-    results = study.run(config, args.ycb_root)
+    results = study.run(config, args.ycb_root, ray=args.ray)
     doc = study.write(results, args.out, save_models=True) if args.save_models else study.write(results, args.out)
     h = results.headline
     fix = ("no fixes configured" if h["best_fix"] == "none" else

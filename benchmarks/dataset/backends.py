@@ -16,6 +16,7 @@ for the running ones.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing
 import os
@@ -100,6 +101,25 @@ def import_ray():
     return ray
 
 
+@contextlib.contextmanager
+def ray_session(address: str, cpus: int):
+    """The ray module, connected to the cluster at ``address`` (``"auto"``, ``"ray://host:10001"``)
+    or to a local instance of ``cpus`` CPUs (``"local"``) started here; a session already
+    open in this process is used as it is. A session started here is shut down at the end."""
+    ray = import_ray()
+    started = not ray.is_initialized()
+    if started:
+        if address == "local":
+            ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def ray_scene_task(config_json: dict, out: str, index: int) -> dict:
     """:func:`~benchmarks.dataset.workers.make_scene_task` in a Ray worker: a task given a
     GPU renders on it (pyrender's EGL device index, set before this process's first
@@ -116,33 +136,25 @@ def ray_scenes(config: DatasetConfig, out: Path, todo: Iterator[int], address: s
                gpus_per_task: float) -> Iterator[tuple]:
     """The ``ray`` back end: tasks of one CPU and ``gpus_per_task`` GPUs on the cluster at
     ``address`` (``"local"``: a local instance of ``workers`` CPUs, shut down at the end)."""
-    ray = import_ray()
-    started = not ray.is_initialized()
-    pending: dict = {}
-    if started:
-        if address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, log_to_driver=False)
-    try:
-        task = ray.remote(ray_scene_task).options(num_cpus=1, num_gpus=gpus_per_task,
-                                                    max_retries=2)
-        cfg = ray.put(config.to_json())
-        todo = iter(todo)
-        while True:
-            for i in itertools.islice(todo, RAY_IN_FLIGHT - len(pending)):
-                pending[task.remote(cfg, str(out), i)] = i
-            if not pending:
-                break
-            done, _ = ray.wait(list(pending), num_returns=min(len(pending), 64), timeout=1.0)
-            for ref in done:
-                index = pending.pop(ref)
-                try:
-                    yield index, ray.get(ref), None
-                except Exception as exc:  # noqa: BLE001 - reported per scene
-                    yield index, None, exc
-    finally:
-        for ref in pending:  # interrupted: the cluster drops the scenes not yet made
-            ray.cancel(ref)
-        if started:
-            ray.shutdown()
+    with ray_session(address, workers) as ray:
+        pending: dict = {}
+        try:
+            task = ray.remote(ray_scene_task).options(num_cpus=1, num_gpus=gpus_per_task,
+                                                        max_retries=2)
+            cfg = ray.put(config.to_json())
+            todo = iter(todo)
+            while True:
+                for i in itertools.islice(todo, RAY_IN_FLIGHT - len(pending)):
+                    pending[task.remote(cfg, str(out), i)] = i
+                if not pending:
+                    break
+                done, _ = ray.wait(list(pending), num_returns=min(len(pending), 64), timeout=1.0)
+                for ref in done:
+                    index = pending.pop(ref)
+                    try:
+                        yield index, ray.get(ref), None
+                    except Exception as exc:  # noqa: BLE001 - reported per scene
+                        yield index, None, exc
+        finally:
+            for ref in pending:  # interrupted: the cluster drops the scenes not yet made
+                ray.cancel(ref)

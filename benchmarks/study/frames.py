@@ -5,6 +5,16 @@ drop) with its views, sensor and lighting. :func:`run_job` renders every view, r
 paper's segmentation on it and extracts the 3 shape features once and the 12 visual features
 under every colour fix; multi-object jobs score the segmentation against the ground-truth
 masks instead. Results are cached on disk, keyed by a hash of everything that produced them.
+
+A single-object job is cached in two layers. The views (:func:`cached_views`: the render,
+the segmentation, the shape features, the object's colours and the visual features of the
+fixes that read the image) are keyed by what changes the pixels and those fixes: the job
+without its fitted fixes and augmentation. The job's result (:func:`cached_run`) adds the
+features of the fixes fitted on the in-scene calibration frames (the calibration matrices,
+which map the object's colours alone) and the augmented copies (the augmentation's fitted
+span). A change that only moves the in-scene chart (a sweep's Kinect constant, the table's
+colour) refits those fixes and recomputes their features from the cached views: the
+turntable is not rendered again.
 """
 
 from __future__ import annotations
@@ -107,7 +117,7 @@ class Job:
 
 def job_digest(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> str:
     """Hash of everything that determines a job's result."""
-    used = {name: _fix_state(fixes[name]) for name in job.fixes + (("augmentation",) if job.augment else ())}
+    used = fix_states(job, fixes)
     described = {k: v for k, v in to_dict(job).items()
                  if not (k in ("table", "tripod_distance_m") and v is None)}  # earlier entries stay valid
     payload = {"version": CACHE_VERSION, "job": described, "root": _root_state(root, job.keys),
@@ -115,6 +125,39 @@ def job_digest(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> str:
                "libraries": versions(("ycbgap", "numpy", "scikit-learn", "pybullet", "pyrender")),
                "code": _code()}
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def fix_states(job: Job, fixes: dict[str, ColourFix]) -> dict:
+    """The fitted state of every fix ``job`` uses (its columns and, with ``augment``, the
+    augmentation), by name: with the job, what decides its result."""
+    return {name: _fix_state(fixes[name]) for name in job.fixes + (("augmentation",) if job.augment else ())}
+
+
+def views_digest(job: Job, fixes: dict[str, ColourFix], root: str | None) -> str:
+    """Hash of everything that determines a job's views (:func:`cached_views`): the job but
+    its fitted fixes and augmentation, with the fixes that read the image
+    (:func:`image_fixes`)."""
+    described = {k: v for k, v in to_dict(job).items()
+                 if k not in ("fixes", "augment") and not (k in ("table", "tripod_distance_m") and v is None)}
+    payload = {"version": CACHE_VERSION, "job": described, "root": _root_state(root, job.keys),
+               "fixes": [[name, _fix_state(fixes[name])] for name in image_fixes(job, fixes)],
+               "segmentation": SegmentationParams().to_dict(),
+               "libraries": versions(("ycbgap", "numpy", "scikit-learn", "pybullet", "pyrender")),
+               "code": _code()}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def image_fixes(job: Job, fixes: dict[str, ColourFix]) -> tuple[str, ...]:
+    """The job's fixes that need nothing fitted on the calibration frames (they may read the
+    image), whose features are extracted with the views; the others (the calibration
+    matrices) map the object's colours alone, after the views."""
+    return tuple(name for name in job.fixes if not calibrated(fixes[name]))
+
+
+def calibrated(fix: ColourFix) -> bool:
+    """Whether ``fix`` carries a matrix fitted on the in-scene calibration frames (then it maps
+    an object's colours without reading the image, :func:`benchmarks.study.fixes._ccm`)."""
+    return fix.matrix_ is not None
 
 
 def _fix_state(fix: ColourFix) -> dict:
@@ -153,6 +196,37 @@ def cached_run(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> dict:
     digest = job_digest(job, root, fixes)
     return cached(cache_dir("study") / f"{digest}.npz", _decode, lambda: run_job(job, root, fixes),
                   _encode)
+
+
+def cached_views(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> list[dict]:
+    """:func:`render_views` of a single-object job through the on-disk cache
+    (``study-views/``), keyed by :func:`views_digest`."""
+    digest = views_digest(job, fixes, root)
+    return cached(cache_dir("study-views") / f"{digest}.npz", _decode_views,
+                  lambda: render_views(job, root, fixes), _encode_views)
+
+
+def _encode_views(views: list[dict]) -> bytes:
+    """One npz of a job's views: per view its flag, shape features, image fixes' features and
+    random state, and every view's colours concatenated (``counts`` splits them again)."""
+    arrays = {"ok": np.array([v["ok"] for v in views], bool),
+              "shape": np.stack([v["shape"] for v in views]),
+              "visual": np.stack([v["visual"] for v in views]),
+              "counts": np.array([len(v["colours"]) for v in views], np.int64),
+              "colours": np.concatenate([v["colours"] for v in views]).astype(np.float32),
+              "meta": np.array(json.dumps([v["rng"] for v in views]))}
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+def _decode_views(payload: bytes) -> list[dict]:
+    with np.load(io.BytesIO(payload), allow_pickle=False) as data:
+        colours = np.split(data["colours"], np.cumsum(data["counts"])[:-1])
+        states = json.loads(str(data["meta"]))
+        return [{"ok": bool(ok), "shape": shape, "visual": visual, "colours": c, "rng": state}
+                for ok, shape, visual, c, state in zip(data["ok"], data["shape"], data["visual"], colours,
+                                                       states, strict=True)]
 
 
 def _encode(result: dict) -> bytes:
@@ -272,18 +346,32 @@ def release_renderer() -> None:
 
 
 def run_job(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> dict:
-    """Render, segment and extract every view of ``job`` (see the module notes)."""
+    """Render, segment and extract every view of ``job`` (see the module notes): a
+    single-object job's views through their cache (:func:`cached_views`), then the fitted
+    fixes' features; a multi-object job's segmentation scores."""
+    if job.kind == "multi":
+        return _collect(job, [_score(job, frame, seed) for frame, seed in _frames(job, root)])
+    views = cached_views(job, root, fixes)
+    return _collect(job, [_features(job, view, fixes, seed=job.seed + i) for i, view in enumerate(views)])
+
+
+def render_views(job: Job, root: str | None, fixes: dict[str, ColourFix]) -> list[dict]:
+    """Every view of a single-object ``job`` rendered and segmented, with what its fitted fixes
+    and augmentation start from (:func:`_view`)."""
+    return [_view(job, frame, fixes, seed) for frame, seed in _frames(job, root)]
+
+
+def _frames(job: Job, root: str | None):
+    """Each view of ``job`` rendered, with the view's seed (the job's seed plus its index)."""
     catalogue = _catalogue(root)
     settled = settled_scene(job, root)
     intrinsics = render_size(job.sensor)
     renderer = renderer_for(settled, catalogue, job.lighting)
-    records = []
     for i, camera in enumerate(cameras_for(job)):
-        frame = render_frame(renderer, camera.pose, job.sensor, seed=job.seed, view_index=i,
-                             rgb_intrinsics=intrinsics, name=camera.name,
-                             full_masks=job.kind == "multi")  # scored against visible masks only
-        records.append(_extract(job, frame, fixes, seed=job.seed + i))
-    return _collect(job, records)
+        yield (render_frame(renderer, camera.pose, job.sensor, seed=job.seed, view_index=i,
+                            rgb_intrinsics=intrinsics, name=camera.name,
+                            full_masks=job.kind == "multi"),  # scored against visible masks only
+               job.seed + i)
 
 
 def _segment(job: Job, frame, seed: int):
@@ -294,33 +382,62 @@ def _segment(job: Job, frame, seed: int):
                    camera_pose=frame.world_from_camera, seed=seed)
 
 
-def _extract(job: Job, frame, fixes: dict[str, ColourFix], seed: int) -> dict:
+def _score(job: Job, frame, seed: int) -> dict:
+    """A multi-object view's segmentation scored against its visible ground-truth masks."""
     seg = _segment(job, frame, seed)
-    if job.kind == "multi":
-        visible = [m for m in frame.masks_visib if m.sum() >= MIN_VISIBLE_PX]
-        score = score_segmentation([o.mask for o in seg.objects], visible)
-        return {"score": score.to_dict()}
-    n_fix = len(job.fixes)
-    record = {"ok": bool(seg.objects), "shape": np.full(3, np.nan),
-              "visual": np.full((n_fix, 12), np.nan),
-              "augmented": np.full((AUGMENT_COPIES if job.augment else 0, 12), np.nan)}
-    if not seg.objects:
-        return record
-    obj = seg.objects[0]  # the largest cluster: the object of a single-object scene
+    visible = [m for m in frame.masks_visib if m.sum() >= MIN_VISIBLE_PX]
+    return {"score": score_segmentation([o.mask for o in seg.objects], visible).to_dict()}
+
+
+def _view(job: Job, frame, fixes: dict[str, ColourFix], seed: int) -> dict:
+    """One single-object view: whether an object was found, its shape features, its colours
+    (at most :data:`MAX_COLOURS`, a seeded subsample), the features under each of
+    :func:`image_fixes`, and the random state the augmentation continues from."""
+    names = image_fixes(job, fixes)
+    seg = _segment(job, frame, seed)
     rng = np.random.default_rng(seed)
-    colours = obj.colours
-    if len(colours) > MAX_COLOURS:
-        colours = colours[np.sort(rng.choice(len(colours), MAX_COLOURS, replace=False))]
-    record["shape"] = fit_shapes(obj.points, floor_height=0.0, seed=seed).features
-    stats = image_statistics(frame.rgb)  # once for every fix of this frame
+    view = {"ok": bool(seg.objects), "shape": np.full(3, np.nan), "visual": np.full((len(names), 12), np.nan),
+            "colours": np.zeros((0, 3), np.float32)}
+    if seg.objects:
+        obj = seg.objects[0]  # the largest cluster: the object of a single-object scene
+        colours = obj.colours
+        if len(colours) > MAX_COLOURS:
+            colours = colours[np.sort(rng.choice(len(colours), MAX_COLOURS, replace=False))]
+        view["shape"] = fit_shapes(obj.points, floor_height=0.0, seed=seed).features
+        view["colours"] = np.asarray(colours, np.float32)
+        stats = image_statistics(frame.rgb)  # once for every fix of this frame
+        for f, name in enumerate(names):
+            view["visual"][f] = _visual(fixes[name], view["colours"], stats, seed)
+    view["rng"] = rng.bit_generator.state
+    return view
+
+
+def _visual(fix: ColourFix, colours: np.ndarray, stats, seed: int) -> np.ndarray:
+    """The 12 visual features of ``colours`` under ``fix`` (with the image's ``stats``; None
+    for a calibration, which reads none)."""
+    fixed = fix.transform_colours(colours, stats=stats)
+    visual = colour_features(fixed, space=fix.colour_space, seed=seed)
+    if fix.drop_lightness:
+        visual[0::3] = 0.0  # CIELAB a*b* only: L* of every colour zeroed
+    return visual
+
+
+def _features(job: Job, view: dict, fixes: dict[str, ColourFix], seed: int) -> dict:
+    """A view's record: the cached features of the image fixes, those of the fitted fixes and
+    the augmented copies computed from its colours."""
+    record = {"ok": view["ok"], "shape": np.asarray(view["shape"]),
+              "visual": np.full((len(job.fixes), 12), np.nan),
+              "augmented": np.full((AUGMENT_COPIES if job.augment else 0, 12), np.nan)}
+    if not view["ok"]:
+        return record
+    colours = view["colours"]
+    cached_columns = {name: f for f, name in enumerate(image_fixes(job, fixes))}
     for f, name in enumerate(job.fixes):
-        fix = fixes[name]
-        fixed = fix.transform_colours(colours, stats=stats)
-        visual = colour_features(fixed, space=fix.colour_space, seed=seed)
-        if fix.drop_lightness:
-            visual[0::3] = 0.0  # CIELAB a*b* only: L* of every colour zeroed
-        record["visual"][f] = visual
+        record["visual"][f] = (view["visual"][cached_columns[name]] if name in cached_columns
+                               else _visual(fixes[name], colours, None, seed))
     if job.augment:
+        rng = np.random.default_rng()
+        rng.bit_generator.state = view["rng"]
         span = fixes["augmentation"].span_
         for c, copy in enumerate(augment_colours(colours, rng, AUGMENT_COPIES, span["gain_sigma"],
                                                  span["brightness_sigma"])):

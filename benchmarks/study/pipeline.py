@@ -3,11 +3,13 @@ the sample frames and the trained model); only the feature cache is written."""
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
 from tqdm import tqdm
 
+from benchmarks.dataset.backends import ray_session
 from recognition import FeatureExtractor, NoveltyRule, RecognitionModel
 from recognition.classifiers import train_classifier
 from render.sensors import get_sensor
@@ -21,7 +23,7 @@ from .fitting import calibration_record
 from .frames import Job, _catalogue, cameras_for, release_renderer, render_size, renderer_for, settled_scene
 from .keys import Phase
 from .planning import plan
-from .pool import execute
+from .pool import execute_plans
 from .results import StudyResults
 from .samples import samples, trainable
 
@@ -88,7 +90,8 @@ def study_model(config: StudyConfig, phases: dict[Phase, list[dict]]) -> Recogni
                             metadata=metadata, novelty=NoveltyRule().fit(train.X))
 
 
-def run(config: StudyConfig, ycb_root: str | Path | None = None, progress: bool = True) -> StudyResults:
+def run(config: StudyConfig, ycb_root: str | Path | None = None, progress: bool = True,
+        ray: str | None = None) -> StudyResults:
     """Run the whole study in memory: every job (rendered, or read from the feature cache),
     the analysis, the sample frames and the trained model; write nothing else.
 
@@ -100,6 +103,10 @@ def run(config: StudyConfig, ycb_root: str | Path | None = None, progress: bool 
         The YCB object set's folder (default: the built-in procedural stand-ins).
     progress : bool
         Show progress bars (tqdm, on stderr).
+    ray : str, optional
+        Run the scene bundles as Ray tasks on the cluster at this address (``"auto"``,
+        ``"ray://host:10001"``, or ``"local"``: a local instance of ``config.workers`` CPUs);
+        None: ``config.workers`` local processes. The results are the same either way.
 
     Raises
     ------
@@ -107,31 +114,64 @@ def run(config: StudyConfig, ycb_root: str | Path | None = None, progress: bool 
         Before any work, for classes the catalogue lacks or multi-object scenes larger than the
         lab table holds (:func:`benchmarks.study.classes.check_classes`).
     """
+    return run_studies([config], ycb_root, progress, ray)[0]
+
+
+def run_studies(configs: list[StudyConfig], ycb_root: str | Path | None = None, progress: bool = True,
+                ray: str | None = None) -> list[StudyResults]:
+    """:func:`run` of several configurations side by side (a sweep's studies): each is planned
+    and calibrated, then every job of all of them runs as one set of scene bundles
+    (:func:`benchmarks.study.pool.execute_plans`: a scene the studies share renders once),
+    with the first configuration's ``workers``; each is then analysed on its own. Each
+    result is what :func:`run` of its configuration gives; its ``render_and_features_s``
+    timing is the shared run's."""
     root = None if ycb_root is None else str(Path(ycb_root).resolve())
-    check_classes(config, root)  # before any work: what the catalogue and the table allow
+    for config in configs:
+        check_classes(config, root)  # before any work: what the catalogue and the table allow
+    # A cluster that cannot be reached (or ray missing) fails before the calibration's renders.
+    with contextlib.nullcontext() if ray is None else ray_session(ray, configs[0].workers):
+        return _run_studies(configs, root, progress, ray)
+
+
+def _run_studies(configs: list[StudyConfig], root: str | None, progress: bool, ray: str | None
+                 ) -> list[StudyResults]:
     start = time.perf_counter()
-    timings = {}
+    timings: list[dict[str, float]] = [{} for _ in configs]
 
-    def lap(name: str) -> None:
-        timings[name] = round(time.perf_counter() - start - sum(timings.values()), 1)
+    plans = []
+    for config, t in zip(configs, timings, strict=True):
+        step = time.perf_counter()
+        plans.append(plan(config, root))
+        t["plan_s"] = _since(step)
+        step = time.perf_counter()
+        _ = plans[-1].fixes  # the in-scene calibration frames, rendered (or read) before every other job
+        t["calibration_s"] = _since(step)
+    costs: list[dict[str, float]] = [{} for _ in configs]
+    step = time.perf_counter()
+    every_phases = execute_plans(plans, root, configs[0].workers, _bar if progress else None, costs, ray)
+    shared = _since(step)
+    out = []
+    for config, the_plan, phases, t, cost in zip(configs, plans, every_phases, timings, costs, strict=True):
+        t["render_and_features_s"] = shared
+        step = time.perf_counter()
+        analysis = analyse(config, phases, (lambda d, n: _bar(d, n, "fit")) if progress else None)
+        t["classifiers_s"] = _since(step)
+        analysis["calibration"] = calibration_record(config, the_plan.calibration, the_plan.fixes)
+        step = time.perf_counter()
+        frames = sample_frames(config, root)
+        t["sample_frames_s"] = _since(step)
+        step = time.perf_counter()
+        model = study_model(config, phases)
+        t["model_s"] = _since(step)
+        meta = {"meshes": meshes_line(config, root), "classes": class_sources(config, root),
+                "versions": versions(), "ycb_root": root}
+        out.append(StudyResults(config=config, analysis=analysis, phases=phases,
+                                calibration_frames=the_plan.calibration.frames, sample_frames=frames,
+                                model=model, meta=meta, timings=t, section_costs=cost,
+                                elapsed_s=time.perf_counter() - start))
+    return out
 
-    the_plan = plan(config, root)
-    lap("plan_s")
-    _ = the_plan.fixes  # the in-scene calibration frames, rendered (or read) before every other job
-    lap("calibration_s")
-    costs: dict[str, float] = {}
-    phases = execute(the_plan, root, config.workers, _bar if progress else None, costs)
-    lap("render_and_features_s")
-    analysis = analyse(config, phases, (lambda d, n: _bar(d, n, "fit")) if progress else None)
-    lap("classifiers_s")
-    analysis["calibration"] = calibration_record(config, the_plan.calibration, the_plan.fixes)
-    frames = sample_frames(config, root)
-    lap("sample_frames_s")
-    model = study_model(config, phases)
-    lap("model_s")
-    meta = {"meshes": meshes_line(config, root), "classes": class_sources(config, root),
-            "versions": versions(), "ycb_root": root}
-    return StudyResults(config=config, analysis=analysis, phases=phases,
-                        calibration_frames=the_plan.calibration.frames, sample_frames=frames, model=model,
-                        meta=meta, timings=timings, section_costs=costs,
-                        elapsed_s=time.perf_counter() - start)
+
+def _since(step: float) -> float:
+    """Seconds since ``step`` (``time.perf_counter()``), to a tenth."""
+    return round(time.perf_counter() - step, 1)

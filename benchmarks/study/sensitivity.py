@@ -11,13 +11,15 @@ part over its values, against the baseline).
 ``ycbgap study --sweep KEY=V1,V2 ...`` is the entry point; values are JSON (``0.3``,
 ``"upright"`` or bare ``upright``, ``[0.6,1.0]``), separated by commas outside brackets.
 
-Cost: a value that changes the scenario-2 scenes (pose, table, background, a Kinect constant)
-also moves the in-scene ColorChecker, so the calibrated fixes' matrices change and with them
-the cached scenario-1 features extracted under those fixes: scenario 1 is rendered again for
-that value (about 22 minutes of the full preset's turntable). A sweep that follows the gap
-and its parts rather than the fixes can set ``"fixes": ["none"]`` in its ``--config``; then
-scenario 1 is rendered once, for the baseline (and again only where ``background`` changes
-the turntable's surroundings).
+The baseline and every value run side by side (:func:`benchmarks.study.pipeline.run_studies`),
+on this machine's ``workers`` or on a Ray cluster (``ray``): their jobs run as one set of
+scene bundles. Cost: a value that changes the scenario-2 scenes (pose, table, a Kinect
+constant) also moves the in-scene ColorChecker, so the fitted fixes (calibration matrices,
+the augmentation's span) change; their features are computed again from the cached views
+(:func:`benchmarks.study.frames.cached_views`), so the turntable of scenario 1, whose pixels
+such a value leaves alone, is rendered once for the whole sweep (about 22 minutes of the
+full preset's). Only a value that changes the turntable's pixels (``background``) renders it
+again.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from .config import StudyConfig
 from .figures import save
 from .headline import headline
 from .output import write
-from .pipeline import run
+from .pipeline import run_studies
 
 #: Keys a sweep may not change: they say what is studied or how it runs, not an assumption.
 NOT_SWEPT = ("objects", "quick", "workers", "bootstrap", "seed", "seeds", "s2_sensors", "classifiers")
@@ -148,25 +150,29 @@ def slug(key: str, value) -> str:
 
 
 def run_sweep(config: StudyConfig, sweep: dict[str, list], out: str | Path, ycb_root=None,
-              runner: Callable | None = None, progress: bool = True) -> dict:
-    """Run the baseline and every swept value (``runner(config, out, root)``, returning the
-    document of results.json; default :func:`benchmarks.study.run` then
-    :func:`benchmarks.study.write`), each into its own folder under ``out``; write
-    ``sensitivity.json``, ``sensitivity.md`` and ``tornado.png``; return the document."""
-    configs = check_sweep(config, sweep)
-    if runner is None:
-        def runner(c, o, r):
-            return write(run(c, r, progress=progress), o)
+              runner: Callable | None = None, progress: bool = True, ray: str | None = None) -> dict:
+    """Run the baseline and every swept value, each into its own folder under ``out``; write
+    ``sensitivity.json``, ``sensitivity.md`` and ``tornado.png``; return the document.
 
+    By default the studies run side by side (:func:`benchmarks.study.pipeline.run_studies`,
+    on the Ray cluster at ``ray`` when given) and each is written with
+    :func:`benchmarks.study.write`; a ``runner(config, out, root)`` returning the document of
+    results.json runs them one after another instead."""
+    configs = check_sweep(config, sweep)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    base = summary(runner(config, out / "baseline", ycb_root)["results"])
+    folders = [("baseline", config)] + [(slug(key, value), swept) for key, values in sweep.items()
+                                        for value, swept in zip(values, configs[key], strict=True)]
+    if runner is None:
+        studies = run_studies([c for _, c in folders], ycb_root, progress=progress, ray=ray)
+        docs = {folder: write(results, out / folder) for (folder, _), results in zip(folders, studies, strict=True)}
+    else:
+        docs = {folder: runner(c, out / folder, ycb_root) for folder, c in folders}
+    base = summary(docs["baseline"]["results"])
     rows: dict[str, list] = {}
     for key, values in sweep.items():
-        rows[key] = []
-        for value, swept in zip(values, configs[key], strict=True):
-            doc = runner(swept, out / slug(key, value), ycb_root)
-            rows[key].append({"value": value, "folder": slug(key, value), **summary(doc["results"])})
+        rows[key] = [{"value": value, "folder": slug(key, value), **summary(docs[slug(key, value)]["results"])}
+                     for value in values]
     document = {"baseline": base, "sweep": rows, "config": config.to_dict()}
     document["tornado"] = tornado_chart(document, out / "tornado.png")
     atomic_write_bytes(out / "sensitivity.json",
