@@ -135,6 +135,7 @@ def run_studies(configs: list[StudyConfig], ycb_root: str | Path | None = None, 
 
 def _run_studies(configs: list[StudyConfig], root: str | None, progress: bool, ray: str | None
                  ) -> list[StudyResults]:
+    """:func:`run_studies` once the classes are checked and the cluster (if any) is reached."""
     start = time.perf_counter()
     timings: list[dict[str, float]] = [{} for _ in configs]
 
@@ -150,26 +151,29 @@ def _run_studies(configs: list[StudyConfig], root: str | None, progress: bool, r
     step = time.perf_counter()
     every_phases = execute_plans(plans, root, configs[0].workers, _bar if progress else None, costs, ray)
     shared = _since(step)
-    out = []
-    for config, the_plan, phases, t, cost in zip(configs, plans, every_phases, timings, costs, strict=True):
-        t["render_and_features_s"] = shared
-        step = time.perf_counter()
-        analysis = analyse(config, phases, (lambda d, n: _bar(d, n, "fit")) if progress else None)
-        t["classifiers_s"] = _since(step)
-        analysis["calibration"] = calibration_record(config, the_plan.calibration, the_plan.fixes)
-        step = time.perf_counter()
-        frames = sample_frames(config, root)
-        t["sample_frames_s"] = _since(step)
-        step = time.perf_counter()
-        model = study_model(config, phases)
-        t["model_s"] = _since(step)
-        meta = {"meshes": meshes_line(config, root), "classes": class_sources(config, root),
-                "versions": versions(), "ycb_root": root}
-        out.append(StudyResults(config=config, analysis=analysis, phases=phases,
-                                calibration_frames=the_plan.calibration.frames, sample_frames=frames,
-                                model=model, meta=meta, timings=t, section_costs=cost,
-                                elapsed_s=time.perf_counter() - start))
-    return out
+    return [_analysed(config, the_plan, phases, root, progress, dict(t, render_and_features_s=shared), cost, start)
+            for config, the_plan, phases, t, cost in zip(configs, plans, every_phases, timings, costs, strict=True)]
+
+
+def _analysed(config: StudyConfig, the_plan, phases: dict[Phase, list[dict]], root: str | None, progress: bool,
+              timings: dict[str, float], costs: dict[str, float], start: float) -> StudyResults:
+    """One study's results from its executed jobs: the analysis, the calibration record, the
+    sample frames and the trained model, each step's seconds added to ``timings``."""
+    step = time.perf_counter()
+    analysis = analyse(config, phases, (lambda d, n: _bar(d, n, "fit")) if progress else None)
+    timings["classifiers_s"] = _since(step)
+    analysis["calibration"] = calibration_record(config, the_plan.calibration, the_plan.fixes)
+    step = time.perf_counter()
+    frames = sample_frames(config, root)
+    timings["sample_frames_s"] = _since(step)
+    step = time.perf_counter()
+    model = study_model(config, phases)
+    timings["model_s"] = _since(step)
+    meta = {"meshes": meshes_line(config, root), "classes": class_sources(config, root),
+            "versions": versions(), "ycb_root": root}
+    return StudyResults(config=config, analysis=analysis, phases=phases,
+                        calibration_frames=the_plan.calibration.frames, sample_frames=frames, model=model,
+                        meta=meta, timings=timings, section_costs=costs, elapsed_s=time.perf_counter() - start)
 
 
 def _since(step: float) -> float:
