@@ -2,15 +2,15 @@
 sweep renders the turntable once for every value that leaves its pixels alone."""
 
 import json
+import sys
 
 import pytest
 
 from benchmarks.cli import main
+
 # pipeline (and the calibration it loads) bound frames.cameras_for as they loaded: the count
 # below sees the renders of jobs' views, not the sample frames or the calibration frames.
 from benchmarks.study import frames, pipeline  # noqa: F401
-
-pytestmark = pytest.mark.slow
 
 #: The smallest study that still fits fixes and trains: two objects, six turntable views each.
 SMALL = {"objects": ["003_cracker_box", "056_tennis_ball"], "s1_orientations": 3, "s2_views": 1,
@@ -27,6 +27,7 @@ def _results(out):
     return {k: v for k, v in document.items() if k not in TIMINGS}
 
 
+@pytest.mark.slow
 def test_a_study_on_a_local_ray_instance_gives_the_results_of_a_local_run(tmp_path, monkeypatch):
     pytest.importorskip("ray")
     config = tmp_path / "small.json"
@@ -42,6 +43,19 @@ def test_a_study_on_a_local_ray_instance_gives_the_results_of_a_local_run(tmp_pa
     assert _results(tmp_path / "ray") == _results(tmp_path / "local")
 
 
+@pytest.mark.parametrize("sweep", [[], ["--sweep", "table_albedo=0.3"]])
+def test_ray_missing_is_one_line_before_any_render(tmp_path, monkeypatch, capsys, sweep):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails, as where it is not installed
+    monkeypatch.setenv("YCBGAP_CACHE_DIR", str(tmp_path / "cache"))
+    config = tmp_path / "small.json"
+    config.write_text(json.dumps(SMALL))
+    assert main(["study", "--quick", "--config", str(config), "--out", str(tmp_path / "out"),
+                 "--ray", "local", *sweep]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "pip install 'ray" in err and len(err.splitlines()) == 1
+    assert not list((tmp_path / "cache").glob("*/*"))  # nothing rendered or cached
+
+
 def test_an_empty_ray_address_is_refused_before_any_work(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["study", "--quick", "--out", str(tmp_path / "out"), "--ray", " "])
@@ -51,6 +65,7 @@ def test_an_empty_ray_address_is_refused_before_any_work(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_sweep_renders_the_turntable_again_only_for_a_value_that_changes_it(tmp_path, monkeypatch):
     monkeypatch.setenv("YCBGAP_CACHE_DIR", str(tmp_path / "cache"))
     turntables = []
