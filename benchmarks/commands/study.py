@@ -79,7 +79,7 @@ def run(args) -> int:
             print(f"{key}: gap {pct(lo)} to {pct(hi)} points (baseline {pct(document['baseline']['gap'])})")
         print(f"wrote {Path(args.out) / 'sensitivity.md'}")
         return 0
-    results = study.run(config, args.ycb_root, ray=args.ray)
+    results = study.run(config, args.ycb_root, ray=args.ray) if args.ray else study.run(config, args.ycb_root)
     doc = study.write(results, args.out, save_models=True) if args.save_models else study.write(results, args.out)
     h = results.headline
     fix = ("no fixes configured" if h["best_fix"] == "none" else
