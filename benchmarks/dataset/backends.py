@@ -19,6 +19,7 @@ for the running ones.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing
 import os
@@ -127,6 +128,25 @@ def import_ray():
     return ray
 
 
+@contextlib.contextmanager
+def ray_session(address: str, cpus: int):
+    """The ray module, connected to the cluster at ``address`` (``"auto"``, ``"ray://host:10001"``)
+    or to a local instance of ``cpus`` CPUs (``"local"``) started here; a session already
+    open in this process is used as it is. A session started here is shut down at the end."""
+    ray = import_ray()
+    started = not ray.is_initialized()
+    if started:
+        if address == "local":
+            ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def ray_task(task, payload, out: str, item) -> dict:
     """``task(payload, out, item)`` in a Ray worker: a task given a GPU renders on it
     (pyrender's EGL device index, set before this process's first renderer)."""
@@ -142,32 +162,24 @@ def ray_tasks(task, payload, out: Path, todo: Iterator, address: str, workers: i
               gpus_per_task: float) -> Iterator[tuple]:
     """The ``ray`` back end: tasks of one CPU and ``gpus_per_task`` GPUs on the cluster at
     ``address`` (``"local"``: a local instance of ``workers`` CPUs, shut down at the end)."""
-    ray = import_ray()
-    started = not ray.is_initialized()
-    pending: dict = {}
-    if started:
-        if address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, log_to_driver=False)
-    try:
-        remote = ray.remote(ray_task).options(num_cpus=1, num_gpus=gpus_per_task, max_retries=2)
-        shared = ray.put(payload)
-        todo = iter(todo)
-        while True:
-            for item in itertools.islice(todo, RAY_IN_FLIGHT - len(pending)):
-                pending[remote.remote(task, shared, str(out), item)] = item
-            if not pending:
-                break
-            done, _ = ray.wait(list(pending), num_returns=min(len(pending), 64), timeout=1.0)
-            for ref in done:
-                item = pending.pop(ref)
-                try:
-                    yield item, ray.get(ref), None
-                except Exception as exc:  # noqa: BLE001 - reported per item
-                    yield item, None, exc
-    finally:
-        for ref in pending:  # interrupted: the cluster drops the items not yet made
-            ray.cancel(ref)
-        if started:
-            ray.shutdown()
+    with ray_session(address, workers) as ray:
+        pending: dict = {}
+        try:
+            remote = ray.remote(ray_task).options(num_cpus=1, num_gpus=gpus_per_task, max_retries=2)
+            shared = ray.put(payload)
+            todo = iter(todo)
+            while True:
+                for item in itertools.islice(todo, RAY_IN_FLIGHT - len(pending)):
+                    pending[remote.remote(task, shared, str(out), item)] = item
+                if not pending:
+                    break
+                done, _ = ray.wait(list(pending), num_returns=min(len(pending), 64), timeout=1.0)
+                for ref in done:
+                    item = pending.pop(ref)
+                    try:
+                        yield item, ray.get(ref), None
+                    except Exception as exc:  # noqa: BLE001 - reported per item
+                        yield item, None, exc
+        finally:
+            for ref in pending:  # interrupted: the cluster drops the items not yet made
+                ray.cancel(ref)
