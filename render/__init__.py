@@ -9,6 +9,8 @@ Entry points:
 - :func:`scene_from_settled` adapts a :class:`sim.scene.SettledScene` for the renderer.
 - :func:`default_cameras` gives each sensor's rig views.
 - :func:`kinect_v1_depth_chain` applies the Kinect v1 depth chain to a uint16 depth PNG.
+- :func:`sensorise` runs a sensor's depth and colour chains on a frame given as arrays
+  (colour, depth in metres, a 3x3 ``K``), returning a :class:`SensorisedFrame`.
 - :mod:`render.bop` reads and writes BOP scenes (:func:`write_bop_scene`,
   :func:`read_bop_scene`, :func:`load_bop_frame`; :func:`render.loaders.load_bop` for BOP
   datasets from elsewhere).
@@ -33,6 +35,7 @@ from render.depth_png import kinect_v1_depth_chain
 from render.frame import Frame
 from render.lighting import Light, Lighting, get_lighting
 from render.scene import RenderObject, RenderScene, scene_from_settled
+from render.sensorise import SensorisedFrame, sensorise
 from render.sensors import (
     EFFECT_STAGES,
     SENSORS,
@@ -46,8 +49,9 @@ from render.views import render_frame, render_sensor_scene, render_views
 
 __all__ = [
     "BopFrame", "EFFECT_STAGES", "Frame", "Light", "Lighting", "RenderObject", "RenderScene",
-    "SENSORS", "SensorConfig", "StageConfig", "checker_prop", "default_cameras", "get_lighting",
+    "SENSORS", "SensorConfig", "SensorisedFrame", "StageConfig", "checker_prop", "default_cameras", "get_lighting",
     "get_sensor", "kinect_v1_depth_chain", "load_bop_frame", "read_bop_scene", "render_frame",
-    "render_sensor_scene", "render_views", "scene_from_settled", "scene_path", "simulate_colour",
+    "render_sensor_scene", "render_views", "scene_from_settled", "scene_path", "sensorise",
+    "simulate_colour",
     "simulate_depth", "to_uint16_mm", "with_effects", "write_bop_scene",
 ]

@@ -9,12 +9,14 @@ import imageio.v3 as iio
 import numpy as np
 
 from render.bop import to_uint16_mm
+from render.intrinsics import as_intrinsics
 from render.registration import register_depth
 from render.sensors import get_sensor, simulate_depth
 from sim.camera import Intrinsics
 
 
-def kinect_v1_depth_chain(depth_png: str | os.PathLike | np.ndarray, intrinsics: Intrinsics,
+def kinect_v1_depth_chain(depth_png: str | os.PathLike | np.ndarray,
+                          intrinsics: Intrinsics | np.ndarray,
                           seed: int, depth_scale: float = 1.0,
                           switches: dict[str, bool] | None = None,
                           registered: bool = False) -> np.ndarray:
@@ -24,8 +26,9 @@ def kinect_v1_depth_chain(depth_png: str | os.PathLike | np.ndarray, intrinsics:
     ----------
     depth_png : path or (H, W) uint16 array
         Ideal depth, uint16, ``value * depth_scale`` millimetres, 0 = none (a BOP depth PNG).
-    intrinsics : Intrinsics
-        Of that depth image (its size must match): the depth (IR) camera's, or with
+    intrinsics : Intrinsics or (3, 3) array
+        Of that depth image (its size must match), or its 3x3 matrix ``K`` in pixels
+        (:func:`render.intrinsics.as_intrinsics`): the depth (IR) camera's, or with
         ``registered`` the colour camera's the image is registered to.
     seed : int
     depth_scale : float
@@ -60,6 +63,7 @@ def kinect_v1_depth_chain(depth_png: str | os.PathLike | np.ndarray, intrinsics:
     if raw.ndim != 2 or raw.dtype != np.uint16:
         raise ValueError(f"depth_png must be a single-channel uint16 image, got {raw.dtype} "
                          f"with shape {raw.shape}")
+    intrinsics = as_intrinsics(intrinsics, raw.shape[1], raw.shape[0], "intrinsics")
     sensor = get_sensor("kinect_v1")
     if switches:
         sensor = sensor.switch(**switches)

@@ -23,6 +23,7 @@ import numpy as np
 from render.colour.registry import COLOUR_STAGES
 from render.depth.registry import DEPTH_STAGES
 from render.depth.state import DepthDevice, DepthState
+from render.intrinsics import as_intrinsics
 from render.stages import StageConfig, check_stage_params, run_chain, set_enabled, set_params, stage_parameters
 from sim.camera import Intrinsics
 
@@ -197,7 +198,8 @@ def with_effects(sensor: SensorConfig, effects) -> SensorConfig:
     return sensor.switch(**flags)
 
 
-def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConfig, seed: int,
+def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics | np.ndarray, sensor: SensorConfig,
+                   seed: int,
                    *keys: int | str, ir_reflectance: np.ndarray | None = None,
                    specularity: np.ndarray | None = None,
                    projector_depth: np.ndarray | None = None,
@@ -209,7 +211,9 @@ def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConf
     ----------
     depth : (H, W) float, metres (0 = none)
         Ideal depth in the camera described by ``intrinsics``.
-    intrinsics : Intrinsics
+    intrinsics : Intrinsics or (3, 3) array
+        The camera, or its 3x3 matrix ``K`` (pixels) for an image of ``depth``'s size
+        (:func:`render.intrinsics.as_intrinsics`).
     sensor : SensorConfig
     seed : int
         Frame seed; ``keys`` (e.g. a view index) make further independent streams.
@@ -226,7 +230,10 @@ def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics, sensor: SensorConf
     -------
     (H, W) float32, metres, 0 = no data
     """
-    state = DepthState(depth=np.asarray(depth), intrinsics=intrinsics, device=sensor.device,
+    depth = np.asarray(depth)
+    if depth.ndim == 2:  # else DepthState names the shape
+        intrinsics = as_intrinsics(intrinsics, depth.shape[1], depth.shape[0], "intrinsics")
+    state = DepthState(depth=depth, intrinsics=intrinsics, device=sensor.device,
                        ir_reflectance=ir_reflectance, specularity=specularity,
                        projector_depth=projector_depth,
                        enabled_stages=frozenset(s.name for s in sensor.depth_stages if s.enabled))

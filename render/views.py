@@ -163,12 +163,23 @@ def _register(depth: np.ndarray, inputs: _DepthInputs, sensor: SensorConfig,
     """Depth registered to the colour camera through the extrinsic the device believes."""
     if not _uses(sensor, "native_resolution"):
         return depth
-    believed = inputs.rgb_from_depth
+    return register_to_colour(depth, inputs.intrinsics, inputs.rgb_from_depth, sensor,
+                              rgb_intrinsics)
+
+
+def register_to_colour(depth: np.ndarray, depth_intrinsics: Intrinsics,
+                       rgb_from_depth: np.ndarray, sensor: SensorConfig,
+                       rgb_intrinsics: Intrinsics) -> np.ndarray:
+    """``sensor``'s depth camera image (h, w) registered to its colour camera, (H, W)
+    float32 metres: by the device's method (``sensor.device.registration``), through the
+    extrinsic ``rgb_from_depth`` as the device believes it (perturbed by the
+    ``registration_error`` stage when that is on)."""
+    believed = rgb_from_depth
     if _uses(sensor, "registration_error"):
         p = sensor.stage("registration_error").params
         believed = perturbed_extrinsic(believed, p.get("translation_m", (0, 0, 0)),
                                        p.get("rotation_deg", (0, 0, 0)))
-    return register_depth(depth, inputs.intrinsics, rgb_intrinsics, believed,
+    return register_depth(depth, depth_intrinsics, rgb_intrinsics, believed,
                           method=sensor.device.registration)
 
 
