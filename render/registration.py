@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -121,6 +122,20 @@ def register_depth(depth: np.ndarray, depth_intrinsics: Intrinsics, rgb_intrinsi
     rgb_from_depth = np.asarray(rgb_from_depth, dtype=np.float64)
     if rgb_from_depth.shape != (4, 4):
         raise ValueError(f"rgb_from_depth must be 4x4, got {rgb_from_depth.shape}")
+    if how.block is not None:
+        return _register_blocks(depth, depth_intrinsics, rgb_intrinsics, rgb_from_depth, how)
+    return register_depth_reference(depth, depth_intrinsics, rgb_intrinsics, rgb_from_depth,
+                                    method)
+
+
+def register_depth_reference(depth: np.ndarray, depth_intrinsics: Intrinsics,
+                             rgb_intrinsics: Intrinsics, rgb_from_depth: np.ndarray,
+                             method: str = "software") -> np.ndarray:
+    """:func:`register_depth` in numpy alone (what it runs for ``software``; the reference
+    its compiled pass for the block methods is tested against: the same pixels)."""
+    how = _method(method)
+    depth = np.asarray(depth, dtype=np.float32)
+    rgb_from_depth = np.asarray(rgb_from_depth, dtype=np.float64)
     u, v, z_rgb, z_own, index = _project(depth, depth_intrinsics, rgb_intrinsics, rgb_from_depth)
     z = z_own if how.keep_depth_z else z_rgb
     ki = rgb_intrinsics
@@ -138,6 +153,102 @@ def register_depth(depth: np.ndarray, depth_intrinsics: Intrinsics, rgb_intrinsi
     np.minimum.at(out, vv[inside] * ki.width + uu[inside], zz[inside])
     out[~np.isfinite(out)] = 0.0
     return out.reshape(ki.height, ki.width)
+
+
+def _register_blocks(depth, kd: Intrinsics, ki: Intrinsics, rgb_from_depth: np.ndarray,
+                     how: Registration) -> np.ndarray:
+    """:func:`register_depth` for a method with a block, compiled (:func:`_block_pass`)."""
+    r = rgb_from_depth[:3, :3].astype(np.float32)
+    t = rgb_from_depth[:3, 3].astype(np.float32)
+    cams = np.array([kd.fx, kd.fy, kd.cx, kd.cy, ki.fx, ki.fy, ki.cx, ki.cy], np.float32)
+    return _block_pass(np.ascontiguousarray(depth), cams, r, t, np.float32(how.target_shift),
+                       np.array(how.block, np.int64), how.keep_depth_z, how.span_fill,
+                       ki.height, ki.width)
+
+
+@numba.njit(cache=True, nogil=True)
+def _block_pass(depth, cams, r, t, shift, block, keep_depth_z, span_fill, height, width):
+    """The block methods in one pass over the depth pixels, in raster order: the float32
+    arithmetic of :func:`_project`, the targets of :func:`register_depth`, the spans of
+    :func:`_row_spans` and the z-buffer of :func:`_block_zbuffer` (a minimum, whatever the
+    order of writing), so the same pixels. Returns (height, width) float32, 0 = none."""
+    h, w = depth.shape
+    fx, fy, cx, cy = cams[0], cams[1], cams[2], cams[3]
+    gx, gy, ex, ey = cams[4], cams[5], cams[6], cams[7]
+    r00, r01, r02, r10, r11, r12 = r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2]
+    r20, r21, r22, t0, t1, t2 = r[2, 0], r[2, 1], r[2, 2], t[0], t[1], t[2]
+    u0, u1, v0, v1 = block[0], block[1], block[2], block[3]
+    # Targets on a grid widened by the block, then the minimum over the block's offsets
+    # (faster where the colour image is not much larger than the depth image), or each
+    # target's block written at once (faster where it is: Kinect v2's 1920x1080).
+    direct = height * width > 2 * h * w
+    grid = np.full((height + v1 - v0, width + u1 - u0), np.inf, dtype=np.float32)
+    eps = np.float32(1e-6)
+    prev_index, prev_u, prev_v, prev_z = -2, 0, 0, np.float32(0)
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            x = (np.float32(j) - cx) * z / fx
+            y = (np.float32(i) - cy) * z / fy
+            xr = r00 * x + r01 * y + r02 * z + t0
+            yr = r10 * x + r11 * y + r12 * z + t1
+            zr = r20 * x + r21 * y + r22 * z + t2
+            if not zr > eps:
+                continue
+            u = gx * xr / zr + ex
+            v = gy * yr / zr + ey
+            tu = int(np.floor(u + shift))
+            tv = int(np.floor(v + shift))
+            value = z if keep_depth_z else zr
+            _write_target(grid, tu + u1, tv + v1, value, direct, u0, u1, v0, v1)
+            index = i * w + j
+            if span_fill and index == prev_index + 1:
+                near = min(prev_z, value)
+                # the steps whose pixels lie on the grid (the others write nothing)
+                first, last = max(1, -(prev_u + u1)), min(tu - prev_u, grid.shape[1] - prev_u - u1)
+                for step in range(first, last):
+                    _write_target(grid, prev_u + step + u1, prev_v + v1, near, direct,
+                                  u0, u1, v0, v1)
+            prev_index, prev_u, prev_v, prev_z = index, tu, tv, value
+    if direct:
+        out = np.ascontiguousarray(grid[v1 - v0:, u1 - u0:])
+        for y in range(height):
+            for x in range(width):
+                if out[y, x] == np.inf:
+                    out[y, x] = 0.0
+        return out
+    out = np.full((height, width), np.inf, dtype=np.float32)
+    for dv in range(v0, v1 + 1):
+        for du in range(u0, u1 + 1):
+            rr, cc = v1 - dv, u1 - du
+            for y in range(height):
+                for x in range(width):
+                    g = grid[y + rr, x + cc]
+                    if g < out[y, x]:
+                        out[y, x] = g
+    for y in range(height):
+        for x in range(width):
+            if out[y, x] == np.inf:
+                out[y, x] = 0.0
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _write_target(grid, gu, gv, z, direct, u0, u1, v0, v1):
+    """z-buffer write of one target into the grid of :func:`_block_zbuffer` (grid cell
+    (gu, gv)), or with ``direct`` of its whole block: grid cells (gu + du - u0, gv + dv -
+    v0) for du in [u0, u1], dv in [v0, v1], where the image's pixel (x, y) is (x + u1 - u0,
+    y + v1 - v0)."""
+    if not direct:
+        if 0 <= gv < grid.shape[0] and 0 <= gu < grid.shape[1] and z < grid[gv, gu]:
+            grid[gv, gu] = z
+        return
+    for y in range(max(gv, 0), min(gv + v1 - v0 + 1, grid.shape[0])):
+        for x in range(max(gu, 0), min(gu + u1 - u0 + 1, grid.shape[1])):
+            if z < grid[y, x]:
+                grid[y, x] = z
 
 
 def _project(depth, kd: Intrinsics, ki: Intrinsics, rgb_from_depth: np.ndarray):

@@ -83,22 +83,25 @@ def _warp(depth, values, src, dst, r, t, offsets, height, width):
     out = np.full((height, width), np.inf, dtype=np.float32)
     out_values = np.zeros((c, height, width), dtype=np.float32)
     n = offsets.shape[0]
-    one, half = np.float32(1.0), np.float32(0.5)
-    inv_fx, inv_fy = one / src[0], one / src[1]
+    one, half, eps = np.float32(1.0), np.float32(0.5), np.float32(1e-6)
+    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
+    gx, gy, ex, ey = dst[0], dst[1], dst[2], dst[3]
+    r00, r01, r02, r10, r11, r12 = r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2]
+    r20, r21, r22, t0, t1, t2 = r[2, 0], r[2, 1], r[2, 2], t[0], t[1], t[2]
     for i in range(h):
-        ray_y = (np.float32(i) - src[3]) * inv_fy
+        ray_y = (np.float32(i) - cy) * inv_fy
         for j in range(w):
             z = depth[i, j]
             if not z > 0:
                 continue
-            x = (np.float32(j) - src[2]) * inv_fx * z
+            x = (np.float32(j) - cx) * inv_fx * z
             y = ray_y * z
-            zr = r[2, 0] * x + r[2, 1] * y + r[2, 2] * z + t[2]
-            if not zr > np.float32(1e-6):
+            zr = r20 * x + r21 * y + r22 * z + t2
+            if not zr > eps:
                 continue
             inv_z = one / zr
-            u = dst[0] * (r[0, 0] * x + r[0, 1] * y + r[0, 2] * z + t[0]) * inv_z + dst[2]
-            v = dst[1] * (r[1, 0] * x + r[1, 1] * y + r[1, 2] * z + t[1]) * inv_z + dst[3]
+            u = gx * (r00 * x + r01 * y + r02 * z + t0) * inv_z + ex
+            v = gy * (r10 * x + r11 * y + r12 * z + t1) * inv_z + ey
             for a in range(n):
                 vv = int(np.floor(v + offsets[a] + half))
                 if vv < 0 or vv >= height:

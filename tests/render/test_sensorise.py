@@ -17,7 +17,7 @@ from render.depth.geometry import incidence_angle
 from render.depth.ir_shadow import projector_shadow, rendered_projector_shadow
 from render.depth_png import kinect_v1_depth_chain
 from render.lighting import studio
-from render.registration import perturbed_extrinsic, register_depth
+from render.registration import perturbed_extrinsic, register_depth, register_depth_reference
 from render.renderer import SceneRenderer
 from render.scene import RenderObject, RenderScene
 from render.sensorise import sensorise
@@ -151,6 +151,21 @@ def test_the_compiled_warp_is_the_software_registration():
         assert ((got > 0) == (want > 0)).mean() > 0.999
         assert (np.abs(got - want) < 1e-3).mean() > 0.999
         assert values.shape == (1,) + got.shape
+
+
+@pytest.mark.parametrize("name", ["kinect_v1", "xtion", "kinect_v2"])
+def test_the_compiled_block_registration_gives_the_numpy_pixels(name):
+    sensor = get_sensor(name)
+    kd, kc = sensor.depth_intrinsics, sensor.rgb_intrinsics
+    rng = np.random.default_rng(2)
+    depth = wall_with_box(kd) + rng.normal(0, 0.01, (kd.height, kd.width)).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.05] = 0
+    depth[:, :40] = 0.3  # near enough that the row fill spans many pixels
+    true = np.asarray(sensor.depth_from_rgb)
+    for pose in (true, perturbed_extrinsic(true, (0.01, 0.003, 0.02), (1, 2, 3))):
+        for method in ("ps1080", "openni2", "libfreenect2"):
+            np.testing.assert_array_equal(register_depth(depth, kd, kc, pose, method),
+                                          register_depth_reference(depth, kd, kc, pose, method))
 
 
 # --- bad input: one line naming the parameter --------------------------------------------
