@@ -127,8 +127,9 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
     seed : int
         Frame seed (non-negative); with ``view_index``, the noise streams, as on the native
         path (:func:`render.views.sensor_frame`). The same inputs and seed give the same bytes.
-    masks : (N, H, W) bool, optional
-        Object masks: checked against the frame's size; they carry a specularity per object.
+    masks : (N, H, W) bool or integer, optional
+        Object masks (one (H, W) mask is one object; non-zero = inside): checked against the
+        frame's size; they carry a specularity per object.
     colour_space : {"srgb", "linear"}
         What ``rgb`` holds.
     ir_reflectance : "colour", (H, W) float in [0, 1] or None
@@ -258,11 +259,11 @@ def _check_depth(depth) -> np.ndarray:
     if not np.issubdtype(depth.dtype, np.floating):
         raise TypeError(f"depth must be float metres, got dtype {depth.dtype} (a depth PNG's "
                         f"integers: multiply by its depth_scale / 1000 first)")
-    depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
-    depth[depth < 0] = 0.0
-    if not depth.any():
+    depth = depth.astype(np.float32, copy=False)
+    valid = (depth > 0) & (depth < np.inf)  # NaN compares False
+    if not valid.any():
         raise ValueError("depth has no valid pixel (all 0, negative, NaN or inf)")
-    return depth
+    return np.where(valid, depth, np.float32(0.0))
 
 
 def _check_range(depth: np.ndarray, sensor: SensorConfig) -> None:

@@ -61,6 +61,22 @@ def test_same_inputs_and_seed_give_the_same_bytes_and_the_seed_is_recorded():
     assert (a.width, a.height) == (160, 120) and a.depth_scale == 1.0
 
 
+def _unaligned(array: np.ndarray) -> np.ndarray:
+    """A copy of ``array`` whose data starts 4 bytes past a 64-byte boundary."""
+    buffer = np.zeros(array.nbytes + 68, np.uint8)
+    start = (-buffer.ctypes.data) % 64 + 4
+    out = buffer[start:start + array.nbytes].view(array.dtype).reshape(array.shape)
+    out[...] = array
+    return out
+
+
+def test_the_bytes_do_not_depend_on_where_the_arrays_lie_in_memory():
+    depth, rgb = wall_with_box(), colour_image()
+    a = sensorise(rgb, depth, K_SMALL.K, "kinect_v2", 5)
+    b = sensorise(_unaligned(rgb), _unaligned(depth), K_SMALL.K, "kinect_v2", 5)
+    assert a.rgb.tobytes() == b.rgb.tobytes() and a.depth_m.tobytes() == b.depth_m.tobytes()
+
+
 @pytest.mark.parametrize("name", ["kinect_v1", "xtion", "kinect_v2"])
 def test_each_sensor_measures_most_of_a_wall_in_range(name):
     out = sensorise(None, wall_with_box(), K_SMALL.K, name, 0)
