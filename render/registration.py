@@ -157,31 +157,44 @@ def register_depth_reference(depth: np.ndarray, depth_intrinsics: Intrinsics,
 
 def _register_blocks(depth, kd: Intrinsics, ki: Intrinsics, rgb_from_depth: np.ndarray,
                      how: Registration) -> np.ndarray:
-    """:func:`register_depth` for a method with a block, compiled (:func:`_block_pass`)."""
+    """:func:`register_depth` for a method with a block: the targets' z-buffer compiled
+    (:func:`_block_pass`), then the minimum over the block's offsets as
+    :func:`_block_zbuffer` takes it (or, where the colour image is much larger than the
+    depth image, each target's block written at once: Kinect v2's 1920x1080)."""
     r = rgb_from_depth[:3, :3].astype(np.float32)
     t = rgb_from_depth[:3, 3].astype(np.float32)
     cams = np.array([kd.fx, kd.fy, kd.cx, kd.cy, ki.fx, ki.fy, ki.cx, ki.cy], np.float32)
-    return _block_pass(np.ascontiguousarray(depth), cams, r, t, np.float32(how.target_shift),
+    u0, u1, v0, v1 = how.block
+    height, width = ki.height, ki.width
+    direct = height * width > 2 * depth.size
+    grid = _block_pass(np.ascontiguousarray(depth), cams, r, t, np.float32(how.target_shift),
                        np.array(how.block, np.int64), how.keep_depth_z, how.span_fill,
-                       ki.height, ki.width)
+                       height, width, direct)
+    if direct:
+        out = grid[v1 - v0:, u1 - u0:]
+    else:
+        out = np.full((height, width), np.inf, dtype=np.float32)
+        for dv in range(v0, v1 + 1):
+            for du in range(u0, u1 + 1):
+                rows, cols = v1 - dv, u1 - du
+                np.minimum(out, grid[rows:rows + height, cols:cols + width], out=out)
+    return np.where(out < np.inf, out, np.float32(0.0))
 
 
 @numba.njit(cache=True, nogil=True)
-def _block_pass(depth, cams, r, t, shift, block, keep_depth_z, span_fill, height, width):
-    """The block methods in one pass over the depth pixels, in raster order: the float32
-    arithmetic of :func:`_project`, the targets of :func:`register_depth`, the spans of
-    :func:`_row_spans` and the z-buffer of :func:`_block_zbuffer` (a minimum, whatever the
-    order of writing), so the same pixels. Returns (height, width) float32, 0 = none."""
+def _block_pass(depth, cams, r, t, shift, block, keep_depth_z, span_fill, height, width,
+                direct):
+    """The targets of the block methods in one pass over the depth pixels, in raster
+    order: the float32 arithmetic of :func:`_project`, the targets of :func:`register_depth`
+    and the spans of :func:`_row_spans`, written with a z-buffer (a minimum, whatever the
+    order of writing) to the grid of :func:`_block_zbuffer`, or with ``direct`` each with
+    its block (see :func:`_write_target`). Returns the grid, float32, inf = none."""
     h, w = depth.shape
     fx, fy, cx, cy = cams[0], cams[1], cams[2], cams[3]
     gx, gy, ex, ey = cams[4], cams[5], cams[6], cams[7]
     r00, r01, r02, r10, r11, r12 = r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2]
     r20, r21, r22, t0, t1, t2 = r[2, 0], r[2, 1], r[2, 2], t[0], t[1], t[2]
     u0, u1, v0, v1 = block[0], block[1], block[2], block[3]
-    # Targets on a grid widened by the block, then the minimum over the block's offsets
-    # (faster where the colour image is not much larger than the depth image), or each
-    # target's block written at once (faster where it is: Kinect v2's 1920x1080).
-    direct = height * width > 2 * h * w
     grid = np.full((height + v1 - v0, width + u1 - u0), np.inf, dtype=np.float32)
     eps = np.float32(1e-6)
     prev_index, prev_u, prev_v, prev_z = -2, 0, 0, np.float32(0)
@@ -212,27 +225,7 @@ def _block_pass(depth, cams, r, t, shift, block, keep_depth_z, span_fill, height
                     _write_target(grid, prev_u + step + u1, prev_v + v1, near, direct,
                                   u0, u1, v0, v1)
             prev_index, prev_u, prev_v, prev_z = index, tu, tv, value
-    if direct:
-        out = np.ascontiguousarray(grid[v1 - v0:, u1 - u0:])
-        for y in range(height):
-            for x in range(width):
-                if out[y, x] == np.inf:
-                    out[y, x] = 0.0
-        return out
-    out = np.full((height, width), np.inf, dtype=np.float32)
-    for dv in range(v0, v1 + 1):
-        for du in range(u0, u1 + 1):
-            rr, cc = v1 - dv, u1 - du
-            for y in range(height):
-                for x in range(width):
-                    g = grid[y + rr, x + cc]
-                    if g < out[y, x]:
-                        out[y, x] = g
-    for y in range(height):
-        for x in range(width):
-            if out[y, x] == np.inf:
-                out[y, x] = 0.0
-    return out
+    return grid
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

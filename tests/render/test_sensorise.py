@@ -53,6 +53,9 @@ def test_same_inputs_and_seed_give_the_same_bytes_and_the_seed_is_recorded():
     assert a.rgb.tobytes() == b.rgb.tobytes() and a.depth_m.tobytes() == b.depth_m.tobytes()
     assert a.depth_m.tobytes() != c.depth_m.tobytes() and a.rgb.tobytes() != c.rgb.tobytes()
     assert a.metadata["seed"] == 7 and a.metadata["sensor"] == "kinect_v1"
+    assert set(a.metadata["assumptions"]) == {
+        "colour_camera", "depth_camera", "projector_depth", "normals", "ir_reflectance",
+        "specularity", "colour_input", "registration"}
     assert json.loads(json.dumps(a.metadata)) == a.metadata
     assert a.rgb.shape == (120, 160, 3) and a.rgb.dtype == np.uint8
     assert a.depth_m.dtype == np.float32 and a.valid.dtype == bool
@@ -198,6 +201,7 @@ def _bad_cases():
         "K shape": (dict(K=np.eye(4)), ValueError, "K must be a 3x3"),
         "K type": (dict(K="525"), TypeError, "K must be"),
         "K centre": (dict(K=K_SMALL.scaled(640, 480).K), ValueError, "K: the principal point"),
+        "K size": (dict(K=K_SMALL.scaled(320, 240)), ValueError, "K describes a 320x240 image"),
         "depth in millimetres": (dict(depth=np.rint(d * 1000).astype(np.uint16)), TypeError,
                                  "depth must be float metres"),
         "depth empty": (dict(depth=np.zeros_like(d)), ValueError, "depth has no valid pixel"),
