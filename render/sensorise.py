@@ -201,19 +201,20 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
     meta: dict[str, Any] = {"depth_camera": "native" if native else "input",
                             "normals": "from depth"}
     start = clock()
+    shadow = sensor.device.baseline_m > 0 and _enabled(sensor, "ir_shadow")
+    carried = [a for a in (nir, spec) if a is not None]
+    values = np.stack(carried) if carried else None
+    proj = None
     if native:
         k_depth = sensor.depth_intrinsics
         rgb_from_depth = np.asarray(sensor.depth_from_rgb, dtype=float)
-        carried = [a for a in (nir, spec) if a is not None]
-        view, values = depth_camera_view(depth, camera, k_depth, rgb_from_depth,
-                                         np.stack(carried) if carried else None)
+        view, values = depth_camera_view(depth, camera, k_depth, rgb_from_depth, values)
         it = iter(values if values is not None else ())
         nir = next(it) if nir is not None else None
         spec = next(it) if spec is not None else None
     else:
         k_depth, rgb_from_depth, view = camera, np.eye(4), depth
-    proj = None
-    if sensor.device.baseline_m > 0 and _enabled(sensor, "ir_shadow"):
+    if shadow:
         proj = projector_depth(depth, camera, k_depth, rgb_from_depth,
                                sensor.device.projector_x_m)
         meta["projector_depth"] = "forward-warped from the input depth"

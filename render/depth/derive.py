@@ -21,16 +21,19 @@ from sim.camera import Intrinsics
 
 
 def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
-               target_from_source: np.ndarray,
-               values: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+               target_from_source: np.ndarray, values: np.ndarray | None = None,
+               slope: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The surfaces of ``depth`` as a camera ``target`` at another pose sees them.
 
     Every valid pixel's point is moved into the target camera and written, with its z along
-    the target's axis, to the target pixels its footprint covers (``ceil(r) x ceil(r)``
-    sub-samples for a focal length ratio ``r`` = target over source, rounded to the nearest
-    pixel; one pixel for ``r <= 1``); the nearest point wins. The same warp as
-    :func:`render.registration.register_depth` with ``method="software"``, compiled into one
-    pass (its pixels equal but for rounding where two points tie in the z-buffer).
+    the target's axis, to the target pixels its footprint covers; the nearest wins. With
+    ``slope``, the footprint is the pixel's own, ``r`` target pixels wide for a focal length
+    ratio ``r`` = target over source (plus :data:`FOOTPRINT_MARGIN_PX` each side), and each
+    pixel whose centre it covers gets the surface's depth at that centre. Without, the same
+    warp as :func:`render.registration.register_depth` with ``method="software"``
+    (``ceil(r) x ceil(r)`` sub-samples rounded to the nearest pixel, the point's own z),
+    compiled into one pass: its pixels equal but for rounding where two points tie in the
+    z-buffer.
 
     Parameters
     ----------
@@ -42,6 +45,13 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
     values : (C, H, W) float, optional
         Per-pixel values carried with each point (a reflectance, a specularity): the target
         pixel gets the values of the point that wins its z-buffer.
+    slope : bool
+        Write each target pixel the depth of the surface at its own centre, from the point's
+        depth and the surface's slope there (the source depth's differences to its
+        neighbours, a neighbour farther than :data:`EDGE_STEP` of the depth counting as
+        another surface), rather than the point's own depth, which a renderer would not
+        give: the nearest point's z makes a slanted surface a staircase of sub-pixel steps
+        whose normals tilt by a degree or two.
 
     Returns
     -------
@@ -68,40 +78,84 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
         offsets = np.zeros(1, np.float32)
     src = np.array([source.fx, source.fy, source.cx, source.cy], np.float32)
     dst = np.array([target.fx, target.fy, target.cx, target.cy], np.float32)
-    out, out_values = _warp(depth, carried, src, dst, pose[:3, :3].astype(np.float32),
-                            pose[:3, 3].astype(np.float32), offsets, target.height, target.width)
+    r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
+    if slope:
+        out, out_values = _warp_slope(depth, carried, src, dst, r, t, target.height,
+                                      target.width, np.float32(EDGE_STEP),
+                                      np.float32(FOOTPRINT_MARGIN_PX))
+    else:
+        out, out_values = _warp(depth, carried, src, dst, r, t, offsets, target.height,
+                                target.width)
+    out[out == np.inf] = 0.0
     return out, (out_values if values is not None else None)
+
+
+#: How far past its own footprint (the focal length ratio, in target pixels) a point reaches
+#: with ``slope``, target pixels: the footprint's stretch on a surface slanted between the two
+#: viewpoints (assumption: 0.1 px covers a stretch of 20% at a focal ratio of 1, so that a
+#: surface leaves no gaps).
+FOOTPRINT_MARGIN_PX = 0.1
+
+#: Largest depth difference between neighbouring pixels, relative to the depth, taken as
+#: one surface by :func:`warp_depth`'s slope (assumption: 5% is a step of 1 px at 87 degrees
+#: of incidence for a 525 px camera at any distance, so only occluding edges exceed it).
+EDGE_STEP = 0.05
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _slope_at(depth, i, j, di, dj, z, edge):
+    """Depth change per pixel at (i, j) along (di, dj): central where both neighbours lie
+    on the surface (within ``edge`` times z), one-sided where one does, else 0."""
+    h, w = depth.shape
+    a = depth[i - di, j - dj] if i - di >= 0 and j - dj >= 0 else np.float32(0)
+    b = depth[i + di, j + dj] if i + di < h and j + dj < w else np.float32(0)
+    has_a = a > 0 and abs(a - z) < edge * z
+    has_b = b > 0 and abs(b - z) < edge * z
+    if has_a and has_b:
+        return (b - a) * np.float32(0.5)
+    if has_b:
+        return b - z
+    if has_a:
+        return z - a
+    return np.float32(0)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t):
+    """Target coordinates (u, v) and z of source pixel (i, j) at depth z (z <= 1e-6: behind
+    the target camera)."""
+    x = (np.float32(j) - cx) * inv_fx * z
+    y = (np.float32(i) - cy) * inv_fy * z
+    zr = r[2, 0] * x + r[2, 1] * y + r[2, 2] * z + t[2]
+    if not zr > np.float32(1e-6):
+        return np.float32(0), np.float32(0), np.float32(0)
+    inv_z = np.float32(1) / zr
+    u = dst[0] * (r[0, 0] * x + r[0, 1] * y + r[0, 2] * z + t[0]) * inv_z + dst[2]
+    v = dst[1] * (r[1, 0] * x + r[1, 1] * y + r[1, 2] * z + t[1]) * inv_z + dst[3]
+    return u, v, zr
 
 
 @numba.njit(cache=True, nogil=True)
 def _warp(depth, values, src, dst, r, t, offsets, height, width):
-    """The z-buffer of :func:`warp_depth` in one pass over the pixels (float32, with
-    reciprocals where :func:`render.registration._project` divides, and halves rounded up:
-    five times faster, the same pixels but for rounding at z-buffer ties)."""
+    """The z-buffer of :func:`warp_depth` without ``slope`` in one pass over the pixels
+    (float32, with reciprocals where :func:`render.registration._project` divides, and
+    halves rounded up: five times faster, the same pixels but for rounding at z-buffer
+    ties). Returns the depth (inf = none) and the values."""
     h, w = depth.shape
-    c = values.shape[0]
     out = np.full((height, width), np.inf, dtype=np.float32)
+    c = values.shape[0]
     out_values = np.zeros((c, height, width), dtype=np.float32)
     n = offsets.shape[0]
-    one, half, eps = np.float32(1.0), np.float32(0.5), np.float32(1e-6)
+    one, half = np.float32(1.0), np.float32(0.5)
     inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
-    gx, gy, ex, ey = dst[0], dst[1], dst[2], dst[3]
-    r00, r01, r02, r10, r11, r12 = r[0, 0], r[0, 1], r[0, 2], r[1, 0], r[1, 1], r[1, 2]
-    r20, r21, r22, t0, t1, t2 = r[2, 0], r[2, 1], r[2, 2], t[0], t[1], t[2]
     for i in range(h):
-        ray_y = (np.float32(i) - cy) * inv_fy
         for j in range(w):
             z = depth[i, j]
             if not z > 0:
                 continue
-            x = (np.float32(j) - cx) * inv_fx * z
-            y = ray_y * z
-            zr = r20 * x + r21 * y + r22 * z + t2
-            if not zr > eps:
+            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
+            if not zr > 0:
                 continue
-            inv_z = one / zr
-            u = gx * (r00 * x + r01 * y + r02 * z + t0) * inv_z + ex
-            v = gy * (r10 * x + r11 * y + r12 * z + t1) * inv_z + ey
             for a in range(n):
                 vv = int(np.floor(v + offsets[a] + half))
                 if vv < 0 or vv >= height:
@@ -113,10 +167,42 @@ def _warp(depth, values, src, dst, r, t, offsets, height, width):
                     out[vv, uu] = zr
                     for k in range(c):
                         out_values[k, vv, uu] = values[k, i, j]
-    for i in range(height):
-        for j in range(width):
-            if out[i, j] == np.inf:
-                out[i, j] = 0.0
+    return out, out_values
+
+
+@numba.njit(cache=True, nogil=True)
+def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
+    """The z-buffer of :func:`warp_depth` with ``slope`` in one pass over the source pixels.
+    Returns the depth (inf = none) and the values."""
+    h, w = depth.shape
+    out = np.full((height, width), np.inf, dtype=np.float32)
+    c = values.shape[0]
+    out_values = np.zeros((c, height, width), dtype=np.float32)
+    one, half = np.float32(1.0), np.float32(0.5)
+    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
+    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
+    reach_u, reach_v = half / per_u + margin, half / per_v + margin
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
+            if not zr > 0:
+                continue
+            # depth change per target pixel: the source's per pixel over the focal ratio
+            su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
+            sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
+            v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
+            u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
+            for vv in range(v0, v1 + 1):
+                for uu in range(u0, u1 + 1):
+                    zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
+                    if not (zc > 0 and zc < out[vv, uu]):
+                        continue
+                    out[vv, uu] = zc
+                    for k in range(c):
+                        out_values[k, vv, uu] = values[k, i, j]
     return out, out_values
 
 
@@ -128,8 +214,8 @@ def translation(x: float, y: float = 0.0, z: float = 0.0) -> np.ndarray:
 
 
 def depth_camera_view(depth: np.ndarray, camera: Intrinsics, depth_camera: Intrinsics,
-                      camera_from_depth: np.ndarray,
-                      values: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                      camera_from_depth: np.ndarray, values: np.ndarray | None = None,
+                      slope: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """The depth camera's ideal depth (and ``values``) from the depth of another camera.
 
     Parameters
@@ -140,13 +226,16 @@ def depth_camera_view(depth: np.ndarray, camera: Intrinsics, depth_camera: Intri
         Pose of the depth camera in ``camera``'s frame (a sensor's ``depth_from_rgb``).
     values : (C, H, W) float, optional
         Carried along (:func:`warp_depth`).
+    slope : bool
+        Depth at each pixel's centre from the surface's slope (:func:`warp_depth`).
 
     Returns
     -------
     (h, w) float32 metres and (C, h, w) float32 or None, on ``depth_camera``'s grid: empty
     where it looks behind an edge ``camera`` saw.
     """
-    return warp_depth(depth, camera, depth_camera, np.linalg.inv(camera_from_depth), values)
+    return warp_depth(depth, camera, depth_camera, np.linalg.inv(camera_from_depth), values,
+                      slope)
 
 
 def projector_depth(depth: np.ndarray, camera: Intrinsics, depth_camera: Intrinsics,
@@ -174,3 +263,4 @@ def projector_depth(depth: np.ndarray, camera: Intrinsics, depth_camera: Intrins
     """
     camera_from_projector = np.asarray(camera_from_depth, float) @ translation(projector_x_m)
     return warp_depth(depth, camera, depth_camera, np.linalg.inv(camera_from_projector))[0]
+

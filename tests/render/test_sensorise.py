@@ -165,7 +165,7 @@ def test_the_compiled_warp_is_the_software_registration():
                          (k.scaled(160, 120), np.eye(4)),
                          (k, perturbed_extrinsic(np.eye(4), (0.01, 0.02, 0.03), (1, 2, 3)))):
         want = register_depth(depth, k, target, pose)
-        got, values = warp_depth(depth, k, target, pose, values=depth[None] * 2)
+        got, values = warp_depth(depth, k, target, pose, values=depth[None] * 2, slope=False)
         # rounding apart only where two points tie in the z-buffer
         assert ((got > 0) == (want > 0)).mean() > 0.999
         assert (np.abs(got - want) < 1e-3).mean() > 0.999
@@ -271,14 +271,18 @@ def test_derived_depth_camera_view_is_its_render(ideal_views, name):
                                    np.asarray(sensor.depth_from_rgb))
     both = (rendered > 0) & (derived > 0)
     assert both.sum() / (rendered > 0).sum() > 0.9  # the rest: outside the colour camera
-    close = np.abs(derived - rendered)[both] < 0.005
-    assert close.mean() > 0.97  # apart at edges, where the z-buffer splats a pixel wider
+    error = np.abs(derived - rendered)[both]
+    assert np.median(error) < 1e-5 and (error < 0.005).mean() > 0.99  # apart at edges
     # incidence angles from the derived depth are those of the rendered depth
     k = sensor.depth_intrinsics
     theta = np.degrees(np.abs(incidence_angle(derived, k) - incidence_angle(rendered, k)))
-    # the z-buffer keeps the nearest point's z, not the surface's at the pixel centre: a
-    # slanted surface comes out in fine steps, which tilt its normals by a degree or two
-    assert np.median(theta[both]) < 2.0
+    assert np.median(theta[both]) < 0.05 and np.percentile(theta[both], 90) < 0.5
+    # without the surface's slope, the nearest point's own z: a slanted surface in fine
+    # steps, normals tilted by a degree or two
+    stairs, _ = depth_camera_view(ideal.depth_ideal, ideal.rgb_intrinsics, k,
+                                  np.asarray(sensor.depth_from_rgb), slope=False)
+    tilt = np.degrees(np.abs(incidence_angle(stairs, k) - incidence_angle(rendered, k)))
+    assert np.median(tilt[both]) > 0.5
 
 
 @pytest.mark.parametrize("name", ["kinect_v1", "xtion"])
@@ -321,5 +325,5 @@ def test_sensorised_ideal_render_agrees_with_the_native_sensor_path(ideal_views,
     derived = sensorise(ideal.albedo, ideal.depth_ideal, ideal.rgb_intrinsics.K, sensor, 4)
     a, b = native > 0, derived.valid
     assert (a & b).sum() / (a | b).sum() > 0.95
-    # the same noise streams: equal but for a disparity step where both saw the same surface
-    assert (np.abs(native - derived.depth_m)[a & b] < 0.005).mean() > 0.95
+    # the same noise streams: equal where both saw the same surface
+    assert (np.abs(native - derived.depth_m)[a & b] < 0.0005).mean() > 0.97
