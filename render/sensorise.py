@@ -80,8 +80,9 @@ class SensorisedFrame:
         ``depth_scale``: 1.0 for millimetres, 0.1 for YCB-Video's Xtion).
     metadata : dict
         JSON-serialisable: ``seed``, ``view_index``, ``sensor``, ``switches``,
-        ``colour_space``, ``depth_camera`` (``native`` or ``input``), ``registration``,
-        ``assumptions`` (name to what was assumed, see :mod:`render.sensorise`).
+        ``colour_space``, ``depth_camera`` (``native`` or ``input``), ``registration`` (the
+        device's method, None on the input's grid), ``assumptions`` (name to what was
+        assumed, in words; see :mod:`render.sensorise`).
     """
 
     rgb: np.ndarray | None
@@ -168,25 +169,28 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
     masks = _check_masks(masks, (h, w))
     albedo, shading = _colour_inputs(rgb, colour_space, (h, w))
     t = timings if timings is not None else {}
-    assumptions = {"colour_camera": "input"}
+    assumptions = {"colour_camera": "the input camera is the sensor's colour camera: the "
+                                    "output on its pixel grid, with its K"}
 
     nir = _ir_reflectance(ir_reflectance, albedo, (h, w), assumptions)
     spec = _specularity(specularity, masks, (h, w), assumptions)
     depth_m, depth_meta = _depth_chain(depth, camera, sensor, seed, view_index, nir, spec, t,
                                        clock)
     assumptions.update(depth_meta)
+    native = _enabled(sensor, "native_resolution")
 
     out_rgb = None
     if albedo is not None:
         start = clock()
         out_rgb = simulate_colour(albedo, shading, sensor, seed, view_index)
         t["colour_chain"] = clock() - start
-        assumptions["colour_input"] = f"{colour_space} image as lit radiance under D65"
+        assumptions["colour_input"] = (f"the {colour_space} image is the lit radiance under "
+                                       f"D65 (albedo under unit shading)")
     metadata = {"seed": seed, "view_index": view_index, "sensor": sensor.name,
                 "switches": sensor.switches(), "colour_space": colour_space if
                 albedo is not None else None, "assumptions": assumptions,
-                "depth_camera": depth_meta["depth_camera"],
-                "registration": depth_meta.get("registration")}
+                "depth_camera": "native" if native else "input",
+                "registration": sensor.device.registration if native else None}
     return SensorisedFrame(rgb=out_rgb, depth_m=depth_m, valid=depth_m > 0, K=camera.K,
                            width=w, height=h, depth_scale=float(sensor.depth_scale),
                            metadata=metadata)
@@ -198,8 +202,11 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
     """The depth chain in the depth camera the sensor uses, registered back: (H, W) float32
     metres and the assumptions made."""
     native = _enabled(sensor, "native_resolution")
-    meta: dict[str, Any] = {"depth_camera": "native" if native else "input",
-                            "normals": "from depth"}
+    meta: dict[str, Any] = {
+        "depth_camera": ("native: the sensor's depth camera sees the input's surfaces, empty "
+                         "where the input did not see" if native else
+                         "input: the chain runs on the input's grid"),
+        "normals": "incidence angles from the depth"}
     start = clock()
     shadow = sensor.device.baseline_m > 0 and _enabled(sensor, "ir_shadow")
     carried = [a for a in (nir, spec) if a is not None]
@@ -217,7 +224,8 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
     if shadow:
         proj = projector_depth(depth, camera, k_depth, rgb_from_depth,
                                sensor.device.projector_x_m)
-        meta["projector_depth"] = "forward-warped from the input depth"
+        meta["projector_depth"] = ("forward-warped from the input depth: surfaces hidden "
+                                   "from the input cast no shadow")
     t["derive"] = clock() - start
     start = clock()
     out = simulate_depth(view, k_depth, sensor, seed, view_index, ir_reflectance=nir,
@@ -227,7 +235,6 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
         start = clock()
         out = register_to_colour(out, k_depth, rgb_from_depth, sensor, camera)
         t["registration"] = clock() - start
-        meta["registration"] = sensor.device.registration
     return np.ascontiguousarray(out, dtype=np.float32), meta
 
 

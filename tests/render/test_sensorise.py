@@ -55,7 +55,8 @@ def test_same_inputs_and_seed_give_the_same_bytes_and_the_seed_is_recorded():
     assert a.metadata["seed"] == 7 and a.metadata["sensor"] == "kinect_v1"
     assert set(a.metadata["assumptions"]) == {
         "colour_camera", "depth_camera", "projector_depth", "normals", "ir_reflectance",
-        "specularity", "colour_input", "registration"}
+        "specularity", "colour_input"}
+    assert a.metadata["depth_camera"] == "native" and a.metadata["registration"] == "ps1080"
     assert json.loads(json.dumps(a.metadata)) == a.metadata
     assert a.rgb.shape == (120, 160, 3) and a.rgb.dtype == np.uint8
     assert a.depth_m.dtype == np.float32 and a.valid.dtype == bool
@@ -116,7 +117,7 @@ def test_the_ideal_colour_camera_gives_the_image_back_from_srgb_or_linear_input(
     linear = render.colour.srgb.srgb_decode(rgb / 255.0)
     from_linear = sensorise(linear, wall_with_box(), K_SMALL.K, ideal, 0, colour_space="linear")
     assert np.abs(from_linear.rgb.astype(int) - out.rgb).max() <= 1
-    assert out.metadata["assumptions"]["colour_input"].startswith("srgb")
+    assert out.metadata["assumptions"]["colour_input"].startswith("the srgb image")
 
 
 def test_linear_light_above_white_is_kept_for_the_exposure():
