@@ -19,7 +19,7 @@ they are derived where the frame tells them and stated as assumptions where it d
   input's grid.
 - ``projector_depth``: the input's depth forward-warped into the projector
   (:func:`render.depth.derive.projector_depth`): surfaces hidden from the input camera cast
-  no shadow.
+  no shadow (``projector="rows"``: the depth camera's own view instead, cheaper).
 - ``normals``: the incidence angles come from the depth (:attr:`render.depth.state.
   DepthState.theta`), as on the native path.
 - ``ir_reflectance``: from the colour image by :func:`render.views.near_infrared_reflectance`,
@@ -58,6 +58,8 @@ from sim.camera import Intrinsics
 
 #: The colour spaces an input colour image may be in.
 COLOUR_SPACES = ("srgb", "linear")
+#: Where the projector's depth for the IR shadow may come from (see :func:`sensorise`).
+PROJECTOR_DEPTHS = ("warp", "rows")
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,7 +108,8 @@ class SensorisedFrame:
 def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa: N803
               sensor: str | SensorConfig, seed: int, *, masks: np.ndarray | None = None,
               colour_space: str = "srgb", ir_reflectance: str | np.ndarray | None = "colour",
-              specularity: float | np.ndarray | None = None, view_index: int = 0,
+              specularity: float | np.ndarray | None = None, projector: str = "warp",
+              view_index: int = 0,
               timings: dict[str, float] | None = None,
               clock: Callable[[], float] = time.perf_counter) -> SensorisedFrame:
     """Run ``sensor``'s depth and colour chains on one RGB-D frame.
@@ -140,6 +143,13 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
     specularity : float, (N,) floats, (H, W) floats in [0, 1], or None
         For the specular dropout: one value for every surface, one per mask (the rest 0),
         or per pixel; None (unknown) skips that dropout.
+    projector : {"warp", "rows"}
+        Where the IR shadow's projector depth comes from: ``"warp"`` the input's depth
+        forward-warped into the projector (:func:`render.depth.derive.projector_depth`),
+        ``"rows"`` the depth camera's own view, a z-buffer along its rows
+        (:func:`render.depth.ir_shadow.projector_shadow`: a few milliseconds less per
+        640x480 frame; it misses the occluders only the input camera sees and, rounding the
+        shadow's edges to the depth camera's pixels, agrees less with a render's shadow).
     view_index : int
         Further key of the noise streams (a frame's index in a sequence).
     timings : dict, optional
@@ -159,6 +169,8 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
         valid pixel, or with every valid pixel outside the sensor's range.
     """
     sensor = _check_sensor(sensor)
+    if projector not in PROJECTOR_DEPTHS:
+        raise ValueError(f"projector must be one of {list(PROJECTOR_DEPTHS)}, got {projector!r}")
     seed, view_index = _check_index(seed, "seed"), _check_index(view_index, "view_index")
     depth = _check_depth(depth)
     h, w = depth.shape
@@ -174,8 +186,8 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
 
     nir = _ir_reflectance(ir_reflectance, albedo, (h, w), assumptions)
     spec = _specularity(specularity, masks, (h, w), assumptions)
-    depth_m, depth_meta = _depth_chain(depth, camera, sensor, seed, view_index, nir, spec, t,
-                                       clock)
+    depth_m, depth_meta = _depth_chain(depth, camera, sensor, seed, view_index, nir, spec,
+                                       projector, t, clock)
     assumptions.update(depth_meta)
     native = _enabled(sensor, "native_resolution")
 
@@ -198,7 +210,7 @@ def sensorise(rgb: np.ndarray | None, depth: np.ndarray, K: np.ndarray,  # noqa:
 
 def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, seed: int,
                  view_index: int, nir: np.ndarray | None, spec: np.ndarray | None,
-                 t: dict[str, float], clock: Callable[[], float]):
+                 projector: str, t: dict[str, float], clock: Callable[[], float]):
     """The depth chain in the depth camera the sensor uses, registered back: (H, W) float32
     metres and the assumptions made."""
     native = _enabled(sensor, "native_resolution")
@@ -221,11 +233,14 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
         spec = next(it) if spec is not None else None
     else:
         k_depth, rgb_from_depth, view = camera, np.eye(4), depth
-    if shadow:
+    if shadow and projector == "warp":
         proj = projector_depth(depth, camera, k_depth, rgb_from_depth,
                                sensor.device.projector_x_m)
         meta["projector_depth"] = ("forward-warped from the input depth: surfaces hidden "
                                    "from the input cast no shadow")
+    elif shadow:
+        meta["projector_depth"] = ("the depth camera's view along its rows: surfaces hidden "
+                                   "from the depth camera cast no shadow")
     t["derive"] = clock() - start
     start = clock()
     out = simulate_depth(view, k_depth, sensor, seed, view_index, ir_reflectance=nir,

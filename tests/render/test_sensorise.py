@@ -210,6 +210,7 @@ def _bad_cases():
                                "depth: every valid pixel lies outside kinect_v1's range"),
         "depth not an image": (dict(depth=d[0]), ValueError, "depth must be an \\(H, W\\)"),
         "colour space": (dict(colour_space="adobe"), ValueError, "colour_space"),
+        "projector": (dict(projector="render"), ValueError, "projector must be one of"),
         "seed": (dict(seed=-1), ValueError, "seed"),
         "seed type": (dict(seed=1.5), TypeError, "seed"),
         "specularity per mask without masks": (dict(specularity=[0.5]), ValueError,
@@ -302,10 +303,14 @@ def test_derived_projector_depth_and_shadow_are_their_render(ideal_views, name):
     assert want.sum() > 100  # the box shadows the table
     # shadows 3-6 px wide here; the warped silhouettes reach about half a pixel further
     assert (want & got).sum() / (want | got).sum() > 0.75
-    # better than the depth camera's own z-buffer along rows (the chain's fallback)
+    # better than the depth camera's own z-buffer along rows (projector="rows")
     rows = projector_shadow(ir[:, ::-1] if px < 0 else ir, k.fx, abs(px))
     rows = rows[:, ::-1] if px < 0 else rows
     assert (want & got).sum() / (want | got).sum() > (want & rows).sum() / (want | rows).sum()
+    by_rows = sensorise(None, ideal.depth_ideal, ideal.rgb_intrinsics.K, sensor, 0,
+                        projector="rows")
+    assert by_rows.metadata["assumptions"]["projector_depth"].startswith("the depth camera's")
+    assert by_rows.valid.mean() > 0.5
 
 
 def test_derived_reflectance_in_the_depth_camera_is_the_rendered_albedos(ideal_views):
