@@ -131,6 +131,16 @@ def test_linear_light_above_white_is_kept_for_the_exposure():
     assert b.rgb[60].mean() < a.rgb[60].mean()  # the lamp pulls the automatic exposure down
 
 
+def test_on_the_input_grid_the_projector_shadows_the_wall_beside_the_box():
+    sensor = get_sensor("kinect_v1").only("ir_shadow")  # native_resolution off
+    out = sensorise(None, wall_with_box(), K_SMALL.K, sensor, 0)
+    assert out.metadata["depth_camera"] == "input" and out.metadata["registration"] is None
+    rows = slice(35, 55)  # through the box (rows 30-59, columns 53-106)
+    # the projector sits at +x: a strip f b (1/1.0 - 1/1.5) = 3.75 px wide left of the box
+    hole = ~out.valid[rows, 48:53]
+    assert hole[:, -3:].all() and out.valid[rows, :45].all() and out.valid[rows, 107:].all()
+
+
 def test_specularity_per_mask_drops_depth_on_that_object_only():
     depth = wall_with_box()
     mask = depth < 1.2
