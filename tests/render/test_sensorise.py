@@ -12,6 +12,7 @@ import trimesh
 from PIL import Image
 
 import render
+from render.colour.pipeline import simulate_colour
 from render.depth.derive import depth_camera_view, projector_depth, warp_depth
 from render.depth.geometry import incidence_angle
 from render.depth.ir_shadow import projector_shadow, rendered_projector_shadow
@@ -22,7 +23,7 @@ from render.renderer import SceneRenderer
 from render.scene import RenderObject, RenderScene
 from render.sensorise import sensorise
 from render.sensors import get_sensor, simulate_depth
-from render.views import near_infrared_reflectance, render_ideal, sensor_frame
+from render.views import near_infrared_reflectance, render_ideal, sensor_frame, shading_from_passes
 from sim.camera import Intrinsics
 from sim.scene import TableSpec
 from sim.transforms import look_at, make_pose
@@ -343,3 +344,18 @@ def test_sensorised_ideal_render_agrees_with_the_native_sensor_path(ideal_views,
     assert (a & b).sum() / (a | b).sum() > 0.95
     # the same noise streams: equal where both saw the same surface
     assert (np.abs(native - derived.depth_m)[a & b] < 0.0005).mean() > 0.97
+
+
+@pytest.mark.parametrize("name", ["kinect_v1", "xtion"])
+def test_the_colour_camera_on_the_lit_image_gives_the_native_colour_frame(ideal_views, name):
+    sensor, ideal = ideal_views[name]
+    shading = shading_from_passes(ideal.lit, ideal.albedo)
+    assert (shading > 1).mean() < 1e-3  # the studio's even light: no radiance above white
+    native = sensor_frame(ideal, sensor, seed=4).rgb
+    linear = render.colour.srgb.srgb_decode(ideal.albedo / 255.0) * shading[..., None]
+    ideal_camera = simulate_colour(ideal.albedo, shading, sensor.only(), 0)  # an sRGB image
+    for space, image in (("linear", linear), ("srgb", ideal_camera)):
+        out = sensorise(image, ideal.depth_ideal, ideal.rgb_intrinsics.K, sensor, 4,
+                        colour_space=space)
+        diff = np.abs(out.rgb.astype(int) - native)
+        assert diff.mean() < 0.1 and np.percentile(diff, 99) <= 1, space
