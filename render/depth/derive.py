@@ -3,11 +3,12 @@ camera's and the projector's views of the surfaces it shows.
 
 A renderer gives the depth (IR) camera its own render and the projector its own depth
 (:func:`render.views.render_ideal`); from a depth image alone both come from a forward warp
-of its points, with a z-buffer (:func:`warp_depth`, a compiled form of
-:func:`render.registration.register_depth`'s ``software`` method that carries per-pixel
-values along). What the input camera does not see stays unknown: the warped views are empty
-where the new viewpoint looks behind an edge, and surfaces hidden from the input camera cast
-no projector shadow.
+of its points, with a z-buffer (:func:`warp_depth`: each pixel's footprint, the depth at
+each target pixel's centre from the surface's slope, per-pixel values carried along; the
+nearest-point warp of :func:`render.registration.register_depth`'s ``software`` method
+without the slope). What the input camera does not see stays unknown: the warped views are
+empty where the new viewpoint looks behind an edge, and surfaces hidden from the input
+camera cast no projector shadow.
 """
 
 from __future__ import annotations
