@@ -105,11 +105,23 @@ def near_infrared_reflectance(albedo: np.ndarray) -> np.ndarray:
     - Without this, the dark-red plum loses nearly all its depth through a structured-light
       sensor, which real Kinect frames of dark fruit do not show.
     """
-    lin = _linear(albedo, "srgb")
-    top, low = lin.max(axis=-1), lin.min(axis=-1)
+    top, low = _brightest_and_darkest(albedo)
     chroma = (top - low) / np.maximum(top, 1e-6)
     trust = np.clip((top - NIR_CHROMA_FROM) / (NIR_CHROMA_FULL - NIR_CHROMA_FROM), 0.0, 1.0)
     return np.clip(np.maximum(top, np.float32(NIR_DYE_SUBSTRATE) * chroma * trust), 0.0, 1.0).astype(np.float32)
+
+
+def _brightest_and_darkest(albedo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The largest and smallest linear channel (H, W) float32 of sRGB codes (H, W, 3): for
+    uint8, the decode of the largest and smallest code (the decode rises with the code, so
+    the same values), which spares decoding every channel and reducing over the channel
+    axis (a third of a frame's near-infrared model's cost otherwise)."""
+    if albedo.dtype == np.uint8:
+        r, g, b = albedo[..., 0], albedo[..., 1], albedo[..., 2]
+        table = _code_table("srgb", 1.0)
+        return (table[np.maximum(np.maximum(r, g), b)], table[np.minimum(np.minimum(r, g), b)])
+    lin = _linear(albedo, "srgb")
+    return lin.max(axis=-1), lin.min(axis=-1)
 
 
 @dataclass(frozen=True, eq=False)

@@ -199,6 +199,22 @@ def test_the_compiled_block_registration_gives_the_numpy_pixels(name):
                                           register_depth_reference(depth, kd, kc, pose, method))
 
 
+def test_the_near_infrared_model_from_codes_is_the_model_on_decoded_channels():
+    rng = np.random.default_rng(3)
+    codes = rng.integers(0, 256, (200, 500, 3), dtype=np.uint8)
+    codes[0, :256] = np.arange(256, dtype=np.uint8)[:, None]  # every grey
+    linear = render.colour.srgb.srgb_decode(codes / np.float32(255))
+    top, low = linear.max(axis=-1), linear.min(axis=-1)
+    chroma = (top - low) / np.maximum(top, 1e-6)
+    views = render.views
+    trust = np.clip((top - views.NIR_CHROMA_FROM) / (views.NIR_CHROMA_FULL - views.NIR_CHROMA_FROM),
+                    0.0, 1.0)
+    want = np.clip(np.maximum(top, np.float32(views.NIR_DYE_SUBSTRATE) * chroma * trust), 0, 1)
+    np.testing.assert_array_equal(near_infrared_reflectance(codes), want.astype(np.float32))
+    np.testing.assert_array_equal(near_infrared_reflectance(codes),
+                                  near_infrared_reflectance(codes.astype(np.float32)))
+
+
 # --- bad input: one line naming the parameter --------------------------------------------
 
 
