@@ -49,9 +49,9 @@ from render.views import render_frame, render_sensor_scene, render_views
 
 __all__ = [
     "BopFrame", "EFFECT_STAGES", "Frame", "Light", "Lighting", "RenderObject", "RenderScene",
-    "SENSORS", "SensorConfig", "SensorisedFrame", "StageConfig", "checker_prop", "default_cameras", "get_lighting",
-    "get_sensor", "kinect_v1_depth_chain", "load_bop_frame", "read_bop_scene", "render_frame",
-    "render_sensor_scene", "render_views", "scene_from_settled", "scene_path", "sensorise",
-    "simulate_colour",
-    "simulate_depth", "to_uint16_mm", "with_effects", "write_bop_scene",
+    "SENSORS", "SensorConfig", "SensorisedFrame", "StageConfig", "checker_prop",
+    "default_cameras", "get_lighting", "get_sensor", "kinect_v1_depth_chain", "load_bop_frame",
+    "read_bop_scene", "render_frame", "render_sensor_scene", "render_views", "scene_from_settled",
+    "scene_path", "sensorise", "simulate_colour", "simulate_depth", "to_uint16_mm", "with_effects",
+    "write_bop_scene",
 ]

@@ -199,8 +199,7 @@ def with_effects(sensor: SensorConfig, effects) -> SensorConfig:
 
 
 def simulate_depth(depth: np.ndarray, intrinsics: Intrinsics | np.ndarray, sensor: SensorConfig,
-                   seed: int,
-                   *keys: int | str, ir_reflectance: np.ndarray | None = None,
+                   seed: int, *keys: int | str, ir_reflectance: np.ndarray | None = None,
                    specularity: np.ndarray | None = None,
                    projector_depth: np.ndarray | None = None,
                    timings: dict[str, float] | None = None,

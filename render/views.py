@@ -115,7 +115,7 @@ def _brightest_and_darkest(albedo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The largest and smallest linear channel (H, W) float32 of sRGB codes (H, W, 3): for
     uint8, the decode of the largest and smallest code (the decode rises with the code, so
     the same values), which spares decoding every channel and reducing over the channel
-    axis (a third of a frame's near-infrared model's cost otherwise)."""
+    axis."""
     if albedo.dtype == np.uint8:
         r, g, b = albedo[..., 0], albedo[..., 1], albedo[..., 2]
         table = _code_table("srgb", 1.0)
