@@ -105,11 +105,23 @@ def near_infrared_reflectance(albedo: np.ndarray) -> np.ndarray:
     - Without this, the dark-red plum loses nearly all its depth through a structured-light
       sensor, which real Kinect frames of dark fruit do not show.
     """
-    lin = _linear(albedo, "srgb")
-    top, low = lin.max(axis=-1), lin.min(axis=-1)
+    top, low = _brightest_and_darkest(albedo)
     chroma = (top - low) / np.maximum(top, 1e-6)
     trust = np.clip((top - NIR_CHROMA_FROM) / (NIR_CHROMA_FULL - NIR_CHROMA_FROM), 0.0, 1.0)
     return np.clip(np.maximum(top, np.float32(NIR_DYE_SUBSTRATE) * chroma * trust), 0.0, 1.0).astype(np.float32)
+
+
+def _brightest_and_darkest(albedo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The largest and smallest linear channel (H, W) float32 of sRGB codes (H, W, 3): for
+    uint8, the decode of the largest and smallest code (the decode rises with the code, so
+    the same values), which spares decoding every channel and reducing over the channel
+    axis."""
+    if albedo.dtype == np.uint8:
+        r, g, b = albedo[..., 0], albedo[..., 1], albedo[..., 2]
+        table = _code_table("srgb", 1.0)
+        return (table[np.maximum(np.maximum(r, g), b)], table[np.minimum(np.minimum(r, g), b)])
+    lin = _linear(albedo, "srgb")
+    return lin.max(axis=-1), lin.min(axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,12 +184,23 @@ def _register(depth: np.ndarray, inputs: _DepthInputs, sensor: SensorConfig,
     """Depth registered to the colour camera through the extrinsic the device believes."""
     if not _uses(sensor, "native_resolution"):
         return depth
-    believed = inputs.rgb_from_depth
+    return register_to_colour(depth, inputs.intrinsics, inputs.rgb_from_depth, sensor,
+                              rgb_intrinsics)
+
+
+def register_to_colour(depth: np.ndarray, depth_intrinsics: Intrinsics,
+                       rgb_from_depth: np.ndarray, sensor: SensorConfig,
+                       rgb_intrinsics: Intrinsics) -> np.ndarray:
+    """``sensor``'s depth camera image (h, w) registered to its colour camera, (H, W)
+    float32 metres: by the device's method (``sensor.device.registration``), through the
+    extrinsic ``rgb_from_depth`` as the device believes it (perturbed by the
+    ``registration_error`` stage when that is on)."""
+    believed = rgb_from_depth
     if _uses(sensor, "registration_error"):
         p = sensor.stage("registration_error").params
         believed = perturbed_extrinsic(believed, p.get("translation_m", (0, 0, 0)),
                                        p.get("rotation_deg", (0, 0, 0)))
-    return register_depth(depth, inputs.intrinsics, rgb_intrinsics, believed,
+    return register_depth(depth, depth_intrinsics, rgb_intrinsics, believed,
                           method=sensor.device.registration)
 
 
