@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 
 TARGETS = ("benchmarks.bench.sim", "benchmarks.bench.render", "benchmarks.bench.recognition",
-           "benchmarks.bench.dataset")
+           "benchmarks.bench.dataset", "benchmarks.bench.sensorise")
 
 
 def register(subparsers) -> None:

@@ -67,16 +67,24 @@ def _dataset(path: str, intrinsics):
     return _INPUTS[key]
 
 
-def sensorise_task(payload: dict, out: str, ref: FrameRef) -> dict:
+def sensorise_task(payload: dict, out: str, ref: FrameRef, timings: dict | None = None) -> dict:
     """Read, sensorise and write one frame (the unit of work of every back end); returns its
-    manifest record."""
+    manifest record. ``timings``, when given, receives the seconds of ``read``,
+    ``sensorise`` and ``write`` (encode, write, hash)."""
+    t = timings if timings is not None else {}
+    start = time.perf_counter()
     frame = _dataset(payload["input"], payload["intrinsics"]).read(ref)
+    t["read"] = time.perf_counter() - start
     seed = frame_seed(payload["seed"], ref.key)
     transform = payload["transform"] or _sensorise_frame
     masks = frame.masks_visib if frame.masks_visib is not None else frame.masks
+    start = time.perf_counter()
     sensed = transform(frame.rgb, frame.depth, frame.K, payload["sensor"], seed, masks=masks)
+    t["sensorise"] = time.perf_counter() - start
+    start = time.perf_counter()
     files = frame_files(ref, frame, sensed, payload["depth_scale"], seed)
     digest, count, size = write_frame(Path(out), ref, files)
+    t["write"] = time.perf_counter() - start
     if not _VERSIONS:
         _VERSIONS.update(versions())
     return {"key": ref.key, "seed": seed, "content_hash": digest, "files": count,
