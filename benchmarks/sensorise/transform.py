@@ -13,7 +13,7 @@ import hashlib
 
 import numpy as np
 
-import render
+from render import sensorise
 from render.depth.dropouts import range_dropout
 from render.sensors import SensorConfig, get_sensor
 from render.stages import stage_parameters
@@ -22,21 +22,9 @@ from render.stages import stage_parameters
 SENSORS = ("kinect_v1", "xtion", "kinect_v2")
 
 
-def _sensorise_frame(rgb, depth, K, sensor, seed, *, masks=None):
-    """:func:`render.sensorise` on one frame (the one place the run reaches it).
-
-    Raises
-    ------
-    RuntimeError
-        When this installation's ``render`` has no ``sensorise``.
-    """
-    fn = getattr(render, "sensorise", None)
-    if fn is not None and not callable(fn):  # the module render/sensorise.py, not re-exported
-        fn = getattr(fn, "sensorise", None)
-    if fn is None:
-        raise RuntimeError("render.sensorise is not in this installation of ycbgap: the "
-                           "per-frame transform of ycbgap sensorise is missing")
-    return fn(rgb, depth, K, sensor, seed, masks=masks)
+def _sensorise_frame(rgb, depth, K, sensor, seed, *, masks=None):  # noqa: N803
+    """:func:`render.sensorise` on one frame (the one place the run reaches it)."""
+    return sensorise(rgb, depth, K, sensor, seed, masks=masks)
 
 
 def transform_name(transform) -> str:

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.dataset.hashing import hash_files
-from render.bop import PATHS, png_bytes, scene_path, to_uint16_mm
+from render.bop import PATHS, scene_path, to_uint16_mm
+from render.png import fast_png_bytes
 from sim.serialize import dumps, read_json, write_json
 
 from .readers import FrameRef, InputFrame
@@ -74,7 +75,7 @@ def _checked(sensed, shape_in: tuple[int, int]) -> tuple[np.ndarray, np.ndarray,
 
 
 def _png(image: np.ndarray) -> bytes:
-    return png_bytes(image, PNG_LEVEL)
+    return fast_png_bytes(image, PNG_LEVEL)
 
 
 def frame_files(ref: FrameRef, frame: InputFrame, sensed, depth_scale: float,

@@ -26,9 +26,8 @@ from sensorise_standin import (
     standin_sensorise,
 )
 
-import render
 from benchmarks.cli import main
-from benchmarks.sensorise import frame_seed, read_manifest, sensorise_dataset, transform, verify
+from benchmarks.sensorise import frame_seed, read_manifest, sensorise_dataset, verify
 from benchmarks.sensorise.writer import resample_masks
 from render.bop import from_uint16_mm
 from render.sensors import get_sensor
@@ -219,14 +218,6 @@ def test_npy_triples(tmp_path):
     assert verify(out).good
 
 
-def test_the_default_transform_is_render_sensorise(train_pbr, tmp_path):
-    """Without a transform, the run reaches ``render.sensorise`` in one place."""
-    if getattr(render, "sensorise", None) is not None:
-        pytest.skip("render.sensorise is here: the real transform runs in its own tests")
-    with pytest.raises(RuntimeError, match="render.sensorise is not in this installation"):
-        transform._sensorise_frame(None, scene_depth(0), K, "kinect_v1", 0)
-
-
 @pytest.mark.slow
 def test_ray_gives_the_same_bytes(train_pbr, reference, tmp_path):
     ray = pytest.importorskip("ray")
@@ -257,8 +248,6 @@ def test_masks_follow_a_sensor_image_of_another_size():
     np.testing.assert_array_equal(small[0], mask[0][::2, ::2] | mask[0][1::2, 1::2])
 
 
-@pytest.mark.skipif(getattr(render, "sensorise", None) is None,
-                    reason="render.sensorise is not in this build yet (its stand-in runs above)")
 def test_the_command_runs_render_sensorise(train_pbr, tmp_path, capsys):
     out = tmp_path / "out"
     args = ["sensorise", "--in", str(train_pbr), "--sensor", "kinect_v1", "--out", str(out),
