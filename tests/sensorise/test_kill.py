@@ -20,6 +20,9 @@ from benchmarks.sensorise.writer import FRAME_JSON, frame_hash
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 SCENE = "train_pbr/000000"
+#: Frames of the killed run: enough that three kills, each after at least one more frame,
+#: land before the last (two workers finish frames in pairs).
+FRAMES = 12
 
 
 def tree(root: Path) -> dict[str, bytes]:
@@ -34,7 +37,7 @@ def _done(out: Path) -> list[int]:
 
 @pytest.mark.slow
 def test_sigkill_part_way_then_resume(tmp_path):
-    dataset = make_train_pbr(tmp_path / "in", frames=6)
+    dataset = make_train_pbr(tmp_path / "in", frames=FRAMES)
     ref = tmp_path / "ref"
     sensorise_dataset(dataset, ref, "kinect_v1", seed=3, transform=slow_sensorise)
     out = tmp_path / "killed"
@@ -49,7 +52,7 @@ def test_sigkill_part_way_then_resume(tmp_path):
         proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env,
                                 start_new_session=True, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        goal = min(5, len(_done(out)) + 1)
+        goal = min(FRAMES - 4, len(_done(out)) + 1)
         deadline = time.monotonic() + 120
         while len(_done(out)) < goal and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -58,8 +61,8 @@ def test_sigkill_part_way_then_resume(tmp_path):
         proc.wait()
         for im in _done(out):  # every frame with its record is whole and as the reference's
             assert frame_hash(out / SCENE, im) == frame_hash(ref / SCENE, im)
-    assert 0 < len(_done(out)) < 6
+    assert 0 < len(_done(out)) < FRAMES
     summary = sensorise_dataset(dataset, out, "kinect_v1", seed=3, transform=slow_sensorise)
-    assert summary.complete and summary.skipped == 6 - summary.generated
+    assert summary.complete and summary.skipped == FRAMES - summary.generated
     assert verify(out).good
     assert tree(out) == tree(ref)
