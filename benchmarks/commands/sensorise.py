@@ -8,10 +8,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from benchmarks.evaluate.models import load_models, main_model
 from benchmarks.realism.frames import parse_intrinsics
 from benchmarks.sensorise import SENSORS, sensorise_dataset, verify
+from benchmarks.sensorise.consistency import Scenes, check_native, table_lines
 
-from .common import non_negative_int, out_dir, positive_int
+from .common import add_ycb_root, env_ycb_root, non_negative_int, out_dir, positive_int
+from .recognize import segmentation_params
 
 
 def register(subparsers) -> None:
@@ -48,6 +51,28 @@ def register(subparsers) -> None:
                         help="re-hash every frame of --out against its manifest (after the "
                              "run, when --in is given); exit 1 if any is missing or corrupt")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    native = parser.add_argument_group(
+        "against the native path (--check-native)",
+        "render --scenes scenes through --sensor natively and ideally, sensorise the ideal "
+        "ones, and compare the two: realism signatures, and with --models recognition "
+        "accuracy (OUT/consistency.json)")
+    native.add_argument("--check-native", action="store_true",
+                        help="run the check instead of sensorising --in")
+    native.add_argument("--scenes", type=positive_int, default=3, metavar="N",
+                        help="scenes, seeds --scene-seed .. --scene-seed + N - 1 (default 3)")
+    native.add_argument("--scene-seed", type=non_negative_int, default=0, metavar="S",
+                        help="the first scene's seed (default 0)")
+    native.add_argument("--views", type=positive_int, default=2, metavar="V",
+                        help="tripod views per scene (default 2)")
+    native.add_argument("--objects", type=positive_int, default=5, metavar="K",
+                        help="objects per scene (default 5)")
+    native.add_argument("--names", default=None, metavar="a,b,c",
+                        help="classes to draw the objects from (default: a --models set's "
+                             "classes, else the catalogue)")
+    native.add_argument("--models", type=Path, default=None, metavar="DIR",
+                        help="a saved model set (ycbgap study --save-models) to compare "
+                             "recognition accuracy with")
+    add_ycb_root(native)
     parser.set_defaults(func=run)
 
 
@@ -71,9 +96,35 @@ def _verify(out: Path) -> int:
     return 0 if report.good else 1
 
 
+def _names(args) -> tuple[str, ...]:
+    if args.names:
+        return tuple(n.strip() for n in args.names.split(",") if n.strip())
+    if args.models is not None:
+        return tuple(main_model(load_models(args.models)).classes)
+    return ()
+
+
+def _check_native(args) -> int:
+    if args.input is not None or args.verify:
+        raise ValueError("--check-native renders its own scenes: leave out --in and --verify")
+    if args.sensor is None:
+        raise ValueError(f"give --sensor, one of {', '.join(SENSORS)}")
+    root = args.ycb_root or env_ycb_root()
+    scenes = Scenes(tuple(range(args.scene_seed, args.scene_seed + args.scenes)),
+                    args.objects, args.views, _names(args), None if root is None else str(root))
+    params = segmentation_params("real", False) if args.models is not None else None
+    doc = check_native(args.sensor, scenes, args.out, seed=args.seed, models=args.models,
+                       segmentation=params, workers=args.workers)
+    print("\n".join(table_lines(doc)))
+    print(f"wrote {args.out / 'consistency.json'}")
+    return 0
+
+
 def run(args) -> int:
     if args.out is None:
         raise ValueError("give --out DIR (with --in DATASET and --sensor, or with --verify)")
+    if args.check_native:
+        return _check_native(args)
     if args.input is None:
         if not args.verify:
             raise ValueError("give --in DATASET and --sensor (or --verify to check --out)")
