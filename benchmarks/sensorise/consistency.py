@@ -55,6 +55,9 @@ _SHADOW = ("the projector's shadow and the depth camera's view are derived from 
 _NIR = ("the near-infrared reflectance comes from the colour image, shading folded in (a "
         "shaded surface reads darker than its albedo and loses more depth to the dark-surface "
         "dropout), and the specular dropout is skipped (specularity unknown)")
+_VIEW = ("the chain runs on a depth-camera view resampled from the registered ideal depth "
+         "(whole millimetres), where the native chain runs on the IR camera's own render: the "
+         "resampling changes the depth's structure over a few pixels")
 _COLOUR = ("the colour stages start from an 8-bit sRGB image: radiance above white is "
            "clipped there and lost, and each surface's spectrum is recovered from three "
            "8-bit values, where the native path starts from the linear, unclipped render")
@@ -73,6 +76,7 @@ WHY: dict[str, str] = {
     "gap_2.0_2.25_mm": "the disparity steps are taken on depth already rounded to whole millimetres",
     "gap_3.0_3.5_mm": "the disparity steps are taken on depth already rounded to whole millimetres",
     "run_px": "runs of equal depth are cut by the holes of the derived depth-camera view",
+    **{key: _VIEW for key in ("sd9_2.0_mm", "sd9_2.5_mm", "sd9_3.0_mm", "acf_1", "acf_3", "acf_5")},
     "clipping": _COLOUR,
     "saturation": _COLOUR,
     "chroma": _COLOUR,
