@@ -87,6 +87,13 @@ WHY: dict[str, str] = {
     "noise_g": f"{_COLOUR}; the ideal image's own 8-bit quantisation adds to the sensor's noise",
     "noise_b": f"{_COLOUR}; the ideal image's own 8-bit quantisation adds to the sensor's noise",
 }
+#: Why a model's accuracy may differ between the two sides though every signature agrees.
+RECOGNITION_WHY = ("the signatures are medians over frames, the classifier sees each object: "
+                   "the sensorised side's holes and dropouts fall where the derived passes put "
+                   "them (the projector's shadow of what the colour camera sees, the dark "
+                   "dropout from a shaded photo), not where the renderer's do, so a segment "
+                   "and its features differ object by object; the segmentation line shows how "
+                   "much of it is in the masks")
 _GENERIC_WHY = "the derived passes differ from the renderer's (see render.sensorise)"
 
 
@@ -221,7 +228,7 @@ def recognition_table(native: Path, sensorised: Path, models: Path, segmentation
     table = id_table("ycb", catalogue_keys)
     scored = {name: evaluate_models(load_bop(root, SPLIT), entries, segmentation, table, seed=seed)
               for name, root in (("native", native), ("sensorised", sensorised))}
-    rows = []
+    rows, segmentation_doc = [], None
     for entry in entries:
         nat, sen = scored["native"][entry.name].objects, scored["sensorised"][entry.name].objects
         diff = paired_differences(nat, sen, classes, seed)
@@ -232,8 +239,17 @@ def recognition_table(native: Path, sensorised: Path, models: Path, segmentation
                      "native_minus_sensorised": acc["real_minus_twin"],
                      "interval": acc["interval"],
                      "agrees": _contains_zero(acc["interval"])})
+        if entry.name == main.name:
+            segmentation_doc = {key: {"native": diff[key].get("real"),
+                                      "sensorised": diff[key].get("twin"),
+                                      "native_minus_sensorised": diff[key]["real_minus_twin"],
+                                      "interval": diff[key]["interval"]}
+                                for key in ("iou", "missed")}
+    differing = [r["name"] for r in rows if r["agrees"] is False]
     return {"models_dir": str(models), "main_model": main.name, "classes": list(classes),
-            "models": rows, "agreeing_models": sum(bool(r["agrees"]) for r in rows)}
+            "models": rows, "agreeing_models": sum(bool(r["agrees"]) for r in rows),
+            "segmentation": segmentation_doc, "differing_models": differing,
+            "why": RECOGNITION_WHY if differing else None}
 
 
 def _contains_zero(interval) -> bool | None:
@@ -346,6 +362,16 @@ def table_lines(doc: dict) -> list[str]:
                          f"{_ci(row['interval'], True)} over {row['paired_objects']} objects")
         lines.append(f"{rec['agreeing_models']}/{len(rec['models'])} models: the paired "
                      f"difference's interval holds 0 (main model {rec['main_model']})")
+        seg = rec.get("segmentation")
+        if seg:
+            iou, missed = seg["iou"], seg["missed"]
+            lines.append(f"segmentation ({rec['main_model']}'s pairs): mean IoU native "
+                         f"{_fmt(iou['native'])}, sensorised {_fmt(iou['sensorised'])}, "
+                         f"difference {_fmt(iou['native_minus_sensorised'])} "
+                         f"[{_fmt(iou['interval'][0])}, {_fmt(iou['interval'][1])}]; missed "
+                         f"{_pct(missed['native'])}% vs {_pct(missed['sensorised'])}%")
+        if rec.get("why"):
+            lines.append(f"differ: {', '.join(rec['differing_models'])}: {rec['why']}")
     return lines
 
 
