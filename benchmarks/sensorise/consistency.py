@@ -89,11 +89,12 @@ WHY: dict[str, str] = {
 }
 #: Why a model's accuracy may differ between the two sides though every signature agrees.
 RECOGNITION_WHY = ("the signatures are medians over frames, the classifier sees each object: "
-                   "the sensorised side's holes and dropouts fall where the derived passes put "
-                   "them (the projector's shadow of what the colour camera sees, the dark "
-                   "dropout from a shaded photo), not where the renderer's do, so a segment "
-                   "and its features differ object by object; the segmentation line shows how "
-                   "much of it is in the masks")
+                   "the two sides' noise is drawn independently, the sensorised side's holes "
+                   "and dropouts fall where the derived passes put them (the projector's "
+                   "shadow of what the colour camera sees, the dark dropout from a shaded "
+                   "photo) and its colour starts from the clipped 8-bit ideal image, so a "
+                   "segment and its features differ object by object; the segmentation line "
+                   "shows how much of it is in the masks")
 _GENERIC_WHY = "the derived passes differ from the renderer's (see render.sensorise)"
 
 
