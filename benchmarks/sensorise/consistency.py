@@ -199,8 +199,14 @@ def signature_table(native: Sequence, sensorised: Sequence, ideal: Sequence,
                       "range": None if band is None else [band.low, band.high],
                       "tol": None if band is None else band.tol, "verdict": verdict,
                       "ideal_verdict": judge(medians["ideal"][key], band),
-                      "why": None if verdict == "ok" else WHY.get(key, _GENERIC_WHY)}
+                      "why": WHY.get(key, _GENERIC_WHY) if _differs(verdict, band) else None}
     return table
+
+
+def _differs(verdict: str, band) -> bool:
+    """Outside the native range, or nan where the native frames give a range (``n/a`` on
+    both sides, a signature neither set supports, is no difference)."""
+    return verdict in ("low", "high") or (verdict == "n/a" and band is not None)
 
 
 def recognition_table(native: Path, sensorised: Path, models: Path, segmentation,
@@ -345,10 +351,14 @@ def table_lines(doc: dict) -> list[str]:
         lines.append(f"{key:<18} {_fmt(row['native']):>8} {_fmt(row['sensorised']):>10} "
                      f"{_fmt(row['ideal']):>8}  {span:>16} {_fmt(row['tol']):>7}  "
                      f"{row['verdict']} ({row['ideal_verdict']}){mark}")
-    ok = sum(r["verdict"] == "ok" for r in doc["signatures"].values())
-    ideal_ok = sum(r["ideal_verdict"] == "ok" for r in doc["signatures"].values())
-    lines.append(f"{ok}/{len(doc['signatures'])} signatures of the sensorised frames inside the "
-                 f"native range ({ideal_ok} of the ideal frames'); rule: {doc['rule']}")
+    rows = doc["signatures"].values()
+    ok = sum(r["verdict"] == "ok" for r in rows)
+    ideal_ok = sum(r["ideal_verdict"] == "ok" for r in rows)
+    neither = sum(r["range"] is None and r["sensorised"] is None for r in rows)
+    lines.append(f"{ok}/{len(rows)} signatures of the sensorised frames inside the native range "
+                 f"({ideal_ok} of the ideal frames')"
+                 + (f", {neither} supported by neither set (n/a)" if neither else "")
+                 + f"; rule: {doc['rule']}")
     lines += [f"[{n}] {text}" for text, n in whys.items()]
     rec = doc.get("recognition")
     if rec:

@@ -50,7 +50,7 @@ def test_sensorised_signatures_lie_in_the_native_range(checked):
                if table[k]["verdict"] != "ok"}
     assert not outside
     for key, row in table.items():
-        assert (row["why"] is None) == (row["verdict"] == "ok"), key
+        assert (row["why"] is None) == (row["verdict"] == "ok" or row["range"] is None), key
 
 
 @pytest.mark.slow
