@@ -60,3 +60,19 @@ def test_the_check_fails_when_the_sensorised_side_is_the_ideal_frames(checked):
     table = signature_table(frames["native"], frames["ideal"], frames["ideal"])
     failing = {k for k in DEPTH_AGREE + COLOUR_AGREE if table[k]["verdict"] != "ok"}
     assert {"C", "sd9_2.5_mm", "hole_shadow_side", "noise_g", "cast"} <= failing
+
+
+@pytest.mark.parametrize(("extra", "expected"), [
+    (["--in", "somewhere", "--sensor", "kinect_v1"], "--check-native renders its own scenes"),
+    (["--sensor", "kinect_v9"], "kinect_v9"),
+    ([], "give --sensor"),
+    (["--sensor", "kinect_v1", "--models", "no_such_models"], "no_such_models"),
+])
+def test_bad_check_native_options_are_one_line_errors_and_write_nothing(tmp_path, capsys, extra,
+                                                                         expected):
+    out = tmp_path / "out"
+    code = main(["sensorise", "--check-native", "--out", str(out), *extra])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert err.startswith("ycbgap sensorise: error:") and expected in err and "\n" not in err
+    assert not out.exists()
