@@ -282,7 +282,8 @@ def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
         ``kinect_v1``, ``xtion`` or ``kinect_v2``.
     scenes : Scenes
     out : path
-        Holds ``native/``, ``ideal/``, ``sensorised/`` (BOP roots) and ``consistency.json``.
+        Holds ``native/``, ``ideal/``, ``sensorised/`` (BOP roots) and ``consistency.json``;
+        refused when it holds any of the three already.
     seed : int
         The sensorise run's seed.
     models : path, optional
@@ -296,6 +297,11 @@ def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
     out = Path(out)
     if models is not None and not Path(models).is_dir():
         raise ValueError(f"--models {models}: no such folder")
+    earlier = [name for name in SETS if (out / name).exists()]
+    if earlier:
+        raise ValueError(f"--out {out}: holds {', '.join(earlier)}/ of an earlier check (its "
+                         "sensorised frames would be kept and the scenes rendered anew); give "
+                         "another --out or remove them")
     roots = render_sets(scenes, sensor, out)
     roots["sensorised"] = out / "sensorised"
     sensorise_dataset(roots["ideal"], roots["sensorised"], sensor, seed=seed, workers=workers)

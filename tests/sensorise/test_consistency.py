@@ -67,12 +67,16 @@ def test_the_check_fails_when_the_sensorised_side_is_the_ideal_frames(checked):
     (["--sensor", "kinect_v9"], "kinect_v9"),
     ([], "give --sensor"),
     (["--sensor", "kinect_v1", "--models", "no_such_models"], "no_such_models"),
+    (["--sensor", "kinect_v1"], "holds native/ of an earlier check"),
 ])
 def test_bad_check_native_options_are_one_line_errors_and_write_nothing(tmp_path, capsys, extra,
                                                                          expected):
     out = tmp_path / "out"
+    earlier = "earlier check" in expected
+    if earlier:
+        (out / "native").mkdir(parents=True)
     code = main(["sensorise", "--check-native", "--out", str(out), *extra])
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert err.startswith("ycbgap sensorise: error:") and expected in err and "\n" not in err
-    assert not out.exists()
+    assert sorted(p.name for p in out.iterdir()) == ["native"] if earlier else not out.exists()
