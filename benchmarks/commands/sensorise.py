@@ -72,6 +72,10 @@ def register(subparsers) -> None:
     native.add_argument("--models", type=Path, default=None, metavar="DIR",
                         help="a saved model set (ycbgap study --save-models) to compare "
                              "recognition accuracy with")
+    native.add_argument("--control", action="store_true",
+                        help="also render the native scenes again with other noise and compare "
+                             "them with the native ones the same way: how far two native "
+                             "renders differ by chance")
     add_ycb_root(native)
     parser.set_defaults(func=run)
 
@@ -114,7 +118,7 @@ def _check_native(args) -> int:
                     args.objects, args.views, _names(args), None if root is None else str(root))
     params = segmentation_params("real", False) if args.models is not None else None
     doc = check_native(args.sensor, scenes, args.out, seed=args.seed, models=args.models,
-                       segmentation=params, workers=args.workers)
+                       segmentation=params, workers=args.workers, control=args.control)
     print("\n".join(table_lines(doc)))
     print(f"wrote {args.out / 'consistency.json'}")
     return 0

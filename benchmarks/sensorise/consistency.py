@@ -38,7 +38,8 @@ from benchmarks.realism.judge import frame_ranges, judge, resampling_groups, tol
 from benchmarks.realism.report import KEYS, signatures, summarise
 from benchmarks.sensorise.run import sensorise_dataset
 from benchmarks.sensorise.transform import check_sensor
-from render import render_sensor_scene
+from render import render_sensor_scene, render_views
+from render.cameras import default_cameras
 from render.bop import load_bop
 from render.sensor_profile import SensorProfile
 from sim import Catalogue, compose_scene, drop_scene
@@ -48,6 +49,10 @@ from sim.serialize import atomic_write_bytes, dumps
 SPLIT = "test"
 #: The folders of the three sets under the output folder.
 SETS = ("native", "ideal", "sensorised")
+#: The control set's folder: the native scenes and cameras again, with other noise.
+CONTROL = "native_again"
+#: Added to a scene's seed for the control's noise (its cameras keep the scene's seed).
+CONTROL_NOISE_OFFSET = 1_000_003
 
 _SHADOW = ("the projector's shadow and the depth camera's view are derived from the depth "
            "registered to the colour camera: a surface the colour camera does not see casts "
@@ -151,18 +156,25 @@ class Scenes:
                              f"and {self.views}")
 
 
-def render_sets(scenes: Scenes, sensor: str, out: Path) -> dict[str, Path]:
+def render_sets(scenes: Scenes, sensor: str, out: Path, control: bool = False) -> dict[str, Path]:
     """Render the native and the ideal set of ``scenes`` into ``out/native`` and
-    ``out/ideal`` (BOP roots, split :data:`SPLIT`); returns the two roots."""
+    ``out/ideal`` (BOP roots, split :data:`SPLIT`), and with ``control`` the native set
+    again with other noise (the same cameras; ``out/native_again``); returns the roots."""
     catalogue = Catalogue.from_root(scenes.ycb_root)
     ideal = ideal_profile(sensor).sensor()
     roots = {"native": out / "native", "ideal": out / "ideal"}
+    if control:
+        roots[CONTROL] = out / CONTROL
     for scene_id, seed in enumerate(scenes.seeds):
         spec = compose_scene(catalogue, scenes.objects, seed, names=list(scenes.names) or None)
         settled = drop_scene(spec.with_background("room"), catalogue)
         for name, through in (("native", sensor), ("ideal", ideal)):
             render_sensor_scene(settled, catalogue, through, scenes.views, seed, roots[name],
                                 split=SPLIT, scene_id=scene_id)
+        if control:
+            render_views(settled, catalogue, default_cameras(sensor, scenes.views, seed),
+                         sensor=sensor, seed=seed + CONTROL_NOISE_OFFSET, out_dir=roots[CONTROL],
+                         split=SPLIT, scene_id=scene_id)
     return roots
 
 
@@ -272,7 +284,8 @@ def read_set(root: Path, limit: int) -> list:
 
 
 def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
-                 models: str | Path | None = None, segmentation=None, workers: int = 1) -> dict:
+                 models: str | Path | None = None, segmentation=None, workers: int = 1,
+                 control: bool = False) -> dict:
     """Render, sensorise and compare (see the module notes); writes ``out/consistency.json``
     and returns its document.
 
@@ -292,17 +305,21 @@ def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
         With ``models``: the segmentation settings.
     workers : int
         Sensorise worker processes.
+    control : bool
+        Also render the native set again with other noise (``out/native_again``) and
+        compare it with the native set as the sensorised set is: how far two native renders
+        of the same scenes differ by chance (``doc["control"]``).
     """
     config = check_sensor(sensor)
     out = Path(out)
     if models is not None and not Path(models).is_dir():
         raise ValueError(f"--models {models}: no such folder")
-    earlier = [name for name in SETS if (out / name).exists()]
+    earlier = [name for name in (*SETS, CONTROL) if (out / name).exists()]
     if earlier:
         raise ValueError(f"--out {out}: holds {', '.join(earlier)}/ of an earlier check (its "
                          "sensorised frames would be kept and the scenes rendered anew); give "
                          "another --out or remove them")
-    roots = render_sets(scenes, sensor, out)
+    roots = render_sets(scenes, sensor, out, control)
     roots["sensorised"] = out / "sensorised"
     sensorise_dataset(roots["ideal"], roots["sensorised"], sensor, seed=seed, workers=workers)
     count = len(scenes.seeds) * scenes.views
@@ -315,10 +332,18 @@ def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
            "signatures": signature_table(frames["native"], frames["sensorised"],
                                          frames["ideal"], config.device.projector_side),
            "recognition": None}
+    keys = Catalogue.from_root(scenes.ycb_root).keys()
     if models is not None:
-        keys = Catalogue.from_root(scenes.ycb_root).keys()
         doc["recognition"] = recognition_table(roots["native"], roots["sensorised"],
                                                Path(models), segmentation, keys, seed)
+    if control:
+        again = read_set(roots[CONTROL], count)
+        doc["control"] = {"set": str(roots[CONTROL]), "noise_offset": CONTROL_NOISE_OFFSET,
+                          "signatures": signature_table(frames["native"], again, frames["ideal"],
+                                                        config.device.projector_side),
+                          "recognition": None if models is None else recognition_table(
+                              roots["native"], roots[CONTROL], Path(models), segmentation,
+                              keys, seed)}
     atomic_write_bytes(out / "consistency.json", dumps(doc).encode("utf-8"))
     return doc
 
@@ -389,6 +414,26 @@ def table_lines(doc: dict) -> list[str]:
                          f"{_pct(missed['native'])}% vs {_pct(missed['sensorised'])}%")
         if rec.get("why"):
             lines.append(f"differ: {', '.join(rec['differing_models'])}: {rec['why']}")
+    if doc.get("control"):
+        lines += _control_lines(doc["control"])
+    return lines
+
+
+def _control_lines(control: dict) -> list[str]:
+    rows = control["signatures"].values()
+    outside = [k for k, r in control["signatures"].items() if r["why"]]
+    lines = [f"control (the native scenes again, other noise): {sum(r['verdict'] == 'ok' for r in rows)}"
+             f"/{len(rows)} signatures inside the native range"
+             + (f"; outside: {', '.join(outside)}" if outside else "")]
+    rec = control.get("recognition")
+    if rec:
+        diffs = [abs(r["native_minus_sensorised"]) for r in rec["models"]
+                 if r["native_minus_sensorised"] is not None]
+        lines.append(f"control recognition: {rec['agreeing_models']}/{len(rec['models'])} models' "
+                     f"paired difference holds 0 (mean absolute difference "
+                     f"{_pct(sum(diffs) / len(diffs) if diffs else None)} points)"
+                     + (f"; outside: {', '.join(rec['differing_models'])}"
+                        if rec["differing_models"] else ""))
     return lines
 
 
