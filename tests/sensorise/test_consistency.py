@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import json
 
+import imageio.v3 as iio
 import pytest
 
 from benchmarks.cli import main
 from benchmarks.realism.frames import real_frames
-from benchmarks.sensorise.consistency import SETS, ideal_profile, signature_table
+from benchmarks.sensorise.consistency import CONTROL, SETS, ideal_profile, signature_table
 from render.sensors import get_sensor
 
 #: The depth signatures the sensorised frames reproduce: the disparity quantisation, the
@@ -28,7 +29,7 @@ def checked(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:  # the stand-in meshes, whatever the environment
         patch.delenv("YCBGAP_YCB_ROOT", raising=False)
         code = main(["sensorise", "--check-native", "--sensor", "kinect_v1", "--scenes", "1",
-                     "--views", "2", "--out", str(out), "--no-progress"])
+                     "--views", "2", "--control", "--out", str(out), "--no-progress"])
     assert code == 0
     return out, json.loads((out / "consistency.json").read_text())
 
@@ -60,6 +61,17 @@ def test_the_check_fails_when_the_sensorised_side_is_the_ideal_frames(checked):
     table = signature_table(frames["native"], frames["ideal"], frames["ideal"])
     failing = {k for k in DEPTH_AGREE + COLOUR_AGREE if table[k]["verdict"] != "ok"}
     assert {"C", "sd9_2.5_mm", "hole_shadow_side", "noise_g", "cast"} <= failing
+
+
+@pytest.mark.slow
+def test_the_control_renders_the_same_cameras_with_other_noise(checked):
+    out, doc = checked
+    scene = "test/000000"
+    assert (out / CONTROL / scene / "scene_gt.json").read_text() == \
+        (out / "native" / scene / "scene_gt.json").read_text()
+    depth = [iio.imread(out / name / scene / "depth" / "000000.png") for name in ("native", CONTROL)]
+    assert (depth[0] != depth[1]).mean() > 0.1
+    assert set(doc["control"]["signatures"]) == set(doc["signatures"])
 
 
 @pytest.mark.parametrize(("extra", "expected"), [
