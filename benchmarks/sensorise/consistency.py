@@ -39,8 +39,8 @@ from benchmarks.realism.report import KEYS, signatures, summarise
 from benchmarks.sensorise.run import sensorise_dataset
 from benchmarks.sensorise.transform import check_sensor
 from render import render_sensor_scene, render_views
-from render.cameras import default_cameras
 from render.bop import load_bop
+from render.cameras import default_cameras
 from render.sensor_profile import SensorProfile
 from sim import Catalogue, compose_scene, drop_scene
 from sim.serialize import atomic_write_bytes, dumps
