@@ -16,7 +16,8 @@ they are derived where the frame tells them and stated as assumptions where it d
   registered back as the device does (:func:`render.views.register_to_colour`). What the
   input camera did not see is empty in that view: thin holes beside edges, mostly inside
   the projector's shadow, which the chain empties anyway. Off, the chain runs on the
-  input's grid.
+  input's grid, on a device built on the input camera (its disparity steps take the
+  input's focal length, :func:`render.views.depth_chain_sensor`).
 - ``projector_depth``: the input's depth forward-warped into the projector
   (:func:`render.depth.derive.projector_depth`): surfaces hidden from the input camera cast
   no shadow (``projector="rows"``: the depth camera's own view instead, cheaper).
@@ -53,7 +54,7 @@ from render.colour.srgb import srgb_decode, srgb_encode
 from render.depth.derive import depth_camera_view, projector_depth
 from render.intrinsics import as_intrinsics
 from render.sensors import STAGE_PARAMS, SensorConfig, get_sensor, simulate_depth
-from render.views import near_infrared_reflectance, register_to_colour
+from render.views import depth_chain_sensor, near_infrared_reflectance, register_to_colour
 from sim.camera import Intrinsics
 
 #: The colour spaces an input colour image may be in.
@@ -243,7 +244,7 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
                                    "from the depth camera cast no shadow")
     t["derive"] = clock() - start
     start = clock()
-    out = simulate_depth(view, k_depth, sensor, seed, view_index, ir_reflectance=nir,
+    out = simulate_depth(view, k_depth, depth_chain_sensor(sensor), seed, view_index, ir_reflectance=nir,
                          specularity=spec, projector_depth=proj)
     t["depth_chain"] = clock() - start
     if native:

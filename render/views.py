@@ -170,7 +170,7 @@ def _depth_inputs(renderer: SceneRenderer, pose: np.ndarray, sensor: SensorConfi
     return _DepthInputs(k, rgb_from_depth, depth, albedo, specularity, projector_depth)
 
 
-def _chain_sensor(sensor: SensorConfig) -> SensorConfig:
+def depth_chain_sensor(sensor: SensorConfig) -> SensorConfig:
     """The sensor whose depth chain runs on the rendered depth: with ``native_resolution`` off
     the depth camera is the colour camera, a device built on it, so its disparity takes that
     camera's focal length (``DepthDevice.disparity_focal_px`` None) as well as its pixels."""
@@ -282,7 +282,7 @@ def sensor_frame(ideal: IdealView, sensor: SensorConfig, seed: int, view_index: 
     t.update(ideal.timings)
     inputs, albedo, labels = ideal.depth_inputs, ideal.albedo, ideal.labels
     stage_t: dict[str, float] = {}
-    depth = simulate_depth(inputs.depth, inputs.intrinsics, _chain_sensor(sensor), seed,
+    depth = simulate_depth(inputs.depth, inputs.intrinsics, depth_chain_sensor(sensor), seed,
                            view_index, ir_reflectance=near_infrared_reflectance(inputs.ir_albedo),
                            specularity=inputs.specularity,
                            projector_depth=inputs.projector_depth, timings=stage_t)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,7 +58,8 @@ class DepthDevice:
             raise ValueError(f"DepthDevice.registration must be one of {sorted(REGISTRATIONS)}, "
                              f"got {self.registration!r}")
         f = self.disparity_focal_px
-        if f is not None and not (isinstance(f, (int, float)) and np.isfinite(f) and f > 0):
+        if f is not None and not (isinstance(f, numbers.Real) and not isinstance(f, bool)
+                                  and np.isfinite(f) and f > 0):
             raise ValueError(f"DepthDevice.disparity_focal_px must be a positive number of "
                              f"pixels or None, got {f!r}")
         if self.projector_side not in PROJECTOR_SIDES:

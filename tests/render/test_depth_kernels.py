@@ -55,6 +55,7 @@ from render.depth.quantisation import (
     millimetre_output_reference,
 )
 from render.depth.resample import shift_resample, shift_resample_reference
+from render.depth.state import DepthDevice
 from render.sensors import get_sensor
 from render.stages import run_chain, stage_rng
 from sim.camera import Intrinsics
@@ -352,3 +353,14 @@ def test_stage_generators_are_the_ones_the_chain_passes():
     other = state_of(depth)
     axial_noise(other, stage_rng(5, "x"))
     assert not np.array_equal(other.depth, a)
+
+
+@pytest.mark.parametrize("focal", [np.float32(571.26), 571, None])
+def test_a_disparity_focal_length_is_any_positive_real_or_none(focal):
+    assert DepthDevice(disparity_focal_px=focal).disparity_focal_px == focal
+
+
+@pytest.mark.parametrize("bad", [0.0, -5.0, float("nan"), float("inf"), True, "571"])
+def test_a_bad_disparity_focal_length_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match="DepthDevice.disparity_focal_px must be a positive"):
+        DepthDevice(disparity_focal_px=bad)

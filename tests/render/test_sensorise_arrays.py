@@ -142,6 +142,15 @@ def test_on_the_input_grid_the_projector_shadows_the_wall_beside_the_box():
     assert hole[:, -3:].all() and out.valid[rows, :45].all() and out.valid[rows, 107:].all()
 
 
+def test_on_the_input_grid_the_disparity_steps_take_the_input_cameras_focal_length():
+    # native_resolution off: the depth camera is the input camera, the device built on it
+    sensor = get_sensor("kinect_v1").only("disparity_quantisation")
+    ramp = np.linspace(1.0, 2.0, K_SMALL.width, dtype=np.float32)[None].repeat(K_SMALL.height, 0)
+    out = sensorise(None, ramp, K_SMALL.K, sensor, 0)
+    steps = K_SMALL.fx * sensor.device.baseline_m / out.depth_m[out.valid] / 0.125
+    assert np.abs(steps - np.rint(steps)).max() < 1e-3
+
+
 def test_specularity_per_mask_drops_depth_on_that_object_only():
     depth = wall_with_box()
     mask = depth < 1.2
