@@ -45,7 +45,7 @@ import numpy as np
 from benchmarks.evaluate import id_table, prediction_error, simulated_counterpart, summarise
 from benchmarks.evaluate.labels import ID_MAPS, frame_classes
 from benchmarks.evaluate.models import load_models, main_model, single_model
-from benchmarks.evaluate.predictivity import accuracy_interval, paired_differences, predictivity
+from benchmarks.evaluate.predictivity import accuracy_interval, interval_text, paired_differences, predictivity
 from benchmarks.evaluate.run import evaluate_models
 from benchmarks.evaluate.score import records_to_json
 from benchmarks.evaluate.twins import build_twins, has_pose
@@ -221,14 +221,6 @@ def _notes(summary: dict) -> list[str]:
     return lines
 
 
-def _ci(interval, signed: bool = False) -> str:
-    lo, hi = interval
-    if lo is None:
-        return "[one scene: no interval]"
-    fmt = "{:+.1f}" if signed else "{:.1f}"
-    return f"[{fmt.format(100 * lo)}, {fmt.format(100 * hi)}]"
-
-
 def _error_line(e: dict) -> str:
     lo, hi = e["interval"]
     ci = "no interval: one scene" if lo is None else f"[{100 * lo:+.1f}, {100 * hi:+.1f}]"
@@ -338,14 +330,14 @@ def _table_lines(rows: list[dict]) -> list[str]:
     for row in rows:
         r = row["real"]
         text = (f"  {row['name']}: real "
-                + ("n/a" if r["accuracy"] is None else f"{100 * r['accuracy']:.1f}% {_ci(r['interval'])}"))
+                + ("n/a" if r["accuracy"] is None else f"{100 * r['accuracy']:.1f}% {interval_text(r['interval'])}"))
         if "sim" in row:
             s = row["sim"]
             text += (", sim " + ("n/a" if s["accuracy"] is None
-                                 else f"{100 * s['accuracy']:.1f}% {_ci(s['interval'])}"))
+                                 else f"{100 * s['accuracy']:.1f}% {interval_text(s['interval'])}"))
         if row.get("prediction_error"):
             e = row["prediction_error"]
-            text += f", error {100 * e['sim_minus_real']:+.1f} {_ci(e['interval'], True)}"
+            text += f", error {100 * e['sim_minus_real']:+.1f} {interval_text(e['interval'], True)}"
         lines.append(text)
     return lines
 

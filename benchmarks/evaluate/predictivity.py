@@ -191,3 +191,14 @@ def accuracy_interval(records: list[ObjectRecord], classes, seed: int = 0) -> di
                            rng=np.random.default_rng(seed), resamples=RESAMPLES, unit="scene")
     return {"accuracy": iv.estimate, "interval": _bounds(iv), "objects": len(inside),
             "clusters": iv.clusters}
+
+
+def interval_text(interval, signed: bool = False, single: str = "[one scene: no interval]") -> str:
+    """``[lo, hi]`` of a (low, high) share interval in percent, one decimal (``signed``: with
+    a sign, for differences); ``single`` when it has none (one scene)."""
+    lo, hi = interval
+    if lo is None:
+        return single
+    fmt = "{:+.1f}" if signed else "{:.1f}"
+    return f"[{fmt.format(100 * lo)}, {fmt.format(100 * hi)}]"
+

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from benchmarks.evaluate.labels import id_table
 from benchmarks.evaluate.models import load_models, main_model
-from benchmarks.evaluate.predictivity import accuracy_interval, paired_differences
+from benchmarks.evaluate.predictivity import accuracy_interval, interval_text, paired_differences
 from benchmarks.evaluate.run import evaluate_models
 from benchmarks.realism.frames import real_frames
 from benchmarks.realism.judge import frame_ranges, judge, resampling_groups, tolerance_rule
@@ -348,6 +348,10 @@ def check_native(sensor: str, scenes: Scenes, out: str | Path, seed: int = 0,
     return doc
 
 
+#: How an interval over one scene is printed (none can be drawn).
+ONE_SCENE = "[one scene]"
+
+
 def _fmt(value) -> str:
     if value is None or not math.isfinite(value):
         return "n/a"
@@ -356,14 +360,6 @@ def _fmt(value) -> str:
 
 def _pct(value) -> str:
     return "n/a" if value is None else f"{100 * value:.1f}"
-
-
-def _ci(interval, signed: bool = False) -> str:
-    lo, hi = interval
-    if lo is None:
-        return "[one scene]"
-    f = "{:+.1f}" if signed else "{:.1f}"
-    return f"[{f.format(100 * lo)}, {f.format(100 * hi)}]"
 
 
 def table_lines(doc: dict) -> list[str]:
@@ -396,12 +392,13 @@ def table_lines(doc: dict) -> list[str]:
         lines.append(f"recognition ({rec['models_dir']}; accuracy % with 95% scene intervals; "
                      f"native minus sensorised over paired objects):")
         for row in rec["models"]:
+            native = interval_text(row["native"]["interval"], single=ONE_SCENE)
+            sensed = interval_text(row["sensorised"]["interval"], single=ONE_SCENE)
+            diff = interval_text(row["interval"], True, single=ONE_SCENE)
             lines.append(f"  {row['name']:<28} native {_pct(row['native']['accuracy']):>5} "
-                         f"{_ci(row['native']['interval']):<14} sensorised "
-                         f"{_pct(row['sensorised']['accuracy']):>5} "
-                         f"{_ci(row['sensorised']['interval']):<14} difference "
-                         f"{_pct(row['native_minus_sensorised']):>5} "
-                         f"{_ci(row['interval'], True)} over {row['paired_objects']} objects")
+                         f"{native:<14} sensorised {_pct(row['sensorised']['accuracy']):>5} "
+                         f"{sensed:<14} difference {_pct(row['native_minus_sensorised']):>5} "
+                         f"{diff} over {row['paired_objects']} objects")
         lines.append(f"{rec['agreeing_models']}/{len(rec['models'])} models: the paired "
                      f"difference's interval holds 0 (main model {rec['main_model']})")
         seg = rec.get("segmentation")
