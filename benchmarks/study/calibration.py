@@ -5,12 +5,16 @@ One calibration frame per Kinect and per seed: the scenario-2 scene of the first
 (that seed's drop), the chart propped on the far half of the table on the side away from the
 object, facing the tripod's first view of the scene, rendered through the full sensor chain
 under the lab's light (automatic exposure and white balance meter the frame with the chart in
-it). The rig sees the same scene from the same pose under its studio light (the state its
-training views were taken in). Each patch's pixels are known from the render
-(:func:`render.colour.checker.patch_index_image`: the ray through a pixel meets the chart's
-plane where the rendered depth is), eroded by :data:`PATCH_MARGIN_PX`, and averaged in linear
-RGB; the calibration matrices map the Kinect's patches onto the rig's (Cheung 2004, Finlayson
-2015) in linear RGB. The objects' own scenario-2 frames stay without the chart.
+it). The rig sees the same scene from the same pose under each light of
+:data:`CCM_TARGETS`: under the lab's light (the rig on scenario 2's scenes and light, the
+decomposition's A4, so a matrix fitted on it aims at the sensor part alone) and under its
+studio light (the state its training views were taken in, the decomposition's A3: a matrix
+fitted on it aims at the lighting and sensor parts together). Each patch's pixels are known
+from the render (:func:`render.colour.checker.patch_index_image`: the ray through a pixel meets
+the chart's plane where the rendered depth is), eroded by :data:`PATCH_MARGIN_PX`, and averaged
+in linear RGB; the calibration matrices map the Kinect's patches onto the rig's under each
+target light (Cheung 2004, Finlayson 2015) in linear RGB. The objects' own scenario-2 frames
+stay without the chart.
 
 The same frames measure the colour shift the augmentation must span (per-channel gains on the
 neutral patches, :func:`channel_shift`) and, through the spectral look-up alone, how linear
@@ -23,7 +27,7 @@ import hashlib
 import io
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -67,8 +71,13 @@ CHART_LIFT_M = 0.002
 PATCH_MARGIN_PX = 2
 #: A patch with fewer eroded pixels than this in either view is left out of the fit (4 x 4).
 MIN_PATCH_PX = 16
-#: The rig's view of the chart is taken under this light: the state of its training views.
+#: The rig's view of the chart the augmentation's shift and the chart's record compare with:
+#: under the state of its training views.
 TARGET_LIGHTING = "studio"
+#: The lights the rig's view of the chart is taken under as a calibration target, in the
+#: order of the ``ccm_*`` rows: the lab's (the Kinect's own light: the matrix undoes the sensor
+#: alone) and the studio's (the training views' light: it undoes lighting and sensor).
+CCM_TARGETS = ("lab", "studio")
 #: The neutral patches that measure the channel gains (neutral 8 to 3.5; white may clip and
 #: black is noise).
 NEUTRAL_PATCHES = (19, 20, 21, 22)
@@ -244,17 +253,38 @@ def spectral_linearity(source_sensor, target_sensor) -> dict:
 
 @dataclass
 class Calibration:
-    """The calibration frames of a study run, by ``(sensor, seed)``: each a pair of
-    :func:`render_calibration` results, the Kinect's (``source``) and the rig's (``target``)."""
+    """The calibration frames of a study run.
+
+    Attributes
+    ----------
+    frames : dict
+        By ``(sensor, seed)``: a pair of :func:`render_calibration` results, the Kinect's
+        (``source``) and the rig's under :data:`TARGET_LIGHTING` (``target``).
+    rig_views : dict
+        By ``(seed, light)``: the rig's :func:`render_calibration` result under each light of
+        :data:`CCM_TARGETS` (the same view for every Kinect of a seed); a light missing here is
+        taken from ``frames`` where it is :data:`TARGET_LIGHTING`.
+    """
 
     frames: dict
+    rig_views: dict = field(default_factory=dict)
+
+    def target(self, sensor: str, seed: int, light: str) -> dict:
+        """The rig's view of the chart under ``light`` that ``sensor``'s view at ``seed`` is
+        mapped onto."""
+        if (seed, light) in self.rig_views:
+            return self.rig_views[(seed, light)]
+        if light == TARGET_LIGHTING:
+            return self.frames[(sensor, seed)][1]
+        raise ValueError(f"calibration: no view of the rig under the {light!r} light at seed {seed}; "
+                         f"have {sorted(self.rig_views)}")
 
     def summary(self, fits: dict | None = None) -> dict:
         """JSON-ready record: per sensor and seed, where the chart was, the pixels of each
         patch in both views, the patches used, the shift and the spectral linearity."""
         out = {"placement": {"lean_deg": CHART_LEAN_DEG, "spots_m": [list(s) for s in CHART_SPOTS_M],
                              "patch_margin_px": PATCH_MARGIN_PX, "min_patch_px": MIN_PATCH_PX,
-                             "target_lighting": TARGET_LIGHTING,
+                             "target_lighting": TARGET_LIGHTING, "ccm_targets": list(CCM_TARGETS),
                              "where": "standing on the lab table of the scenario-2 scene of the first object "
                                       "(that seed's drop and its first tripod view), in one frame with the table "
                                       "and the object",
@@ -274,5 +304,16 @@ class Calibration:
                 "shift": channel_shift(source["linear"], target["linear"]),
                 "fit_residual_after_chain": linear_fit_residual(*(np.asarray(v["linear"])[usable(source, target)]
                                                                   for v in (source, target))),
+                "targets": {light: _target_record(source, self.target(sensor, seed, light)) for light in CCM_TARGETS},
                 **({"fits": fits[(sensor, seed)]} if fits and (sensor, seed) in fits else {})}
         return out
+
+
+def _target_record(source: dict, target: dict) -> dict:
+    """The rig's view under one target light against the Kinect's: pixels per patch, the
+    patches used, the shift and the 3x3 fit's residual."""
+    seen = usable(source, target)
+    return {"rig_patch_pixels": np.asarray(target["pixels"]).tolist(), "patches_used": int(seen.sum()),
+            "shift": channel_shift(source["linear"], target["linear"]),
+            "fit_residual_after_chain": linear_fit_residual(np.asarray(source["linear"])[seen],
+                                                            np.asarray(target["linear"])[seen])}

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .calibration import CCM_TARGETS
 from .config import StudyConfig
 from .fixes import FIXES
 
@@ -57,9 +58,10 @@ def learning_seeds(config: StudyConfig) -> list[int]:
     return [config.seed + s for s in range(config.seeds)]
 
 
-def ccm_suffix(sensor: str, seed_index: int) -> str:
-    """What follows ``@`` in the name of a calibration fitted for ``sensor`` at a seed."""
-    return f"{sensor}/{seed_index}"
+def ccm_suffix(sensor: str, seed_index: int, target: str) -> str:
+    """What follows ``@`` in the name of a calibration fitted for ``sensor`` at a seed onto the
+    rig under the ``target`` light (:data:`benchmarks.study.calibration.CCM_TARGETS`)."""
+    return f"{sensor}/{seed_index}/{target}"
 
 
 def train_fixes(config: StudyConfig) -> tuple[str, ...]:
@@ -69,10 +71,16 @@ def train_fixes(config: StudyConfig) -> tuple[str, ...]:
 
 def test_fixes(config: StudyConfig, sensor: str, seed_index: int = 0) -> tuple[str, ...]:
     """Fix columns extracted for a test sensor's scenes at a seed (calibrations fitted for
-    that sensor on that seed's calibration frame); the columns are in the same order for
+    that sensor on that seed's calibration frame, one column per target light of
+    :data:`benchmarks.study.calibration.CCM_TARGETS`); the columns are in the same order for
     every seed."""
-    return tuple(f"{f}@{ccm_suffix(sensor, seed_index)}" if f.startswith("ccm_") else f
-                 for f in config.fixes if f != "augmentation")
+    out = []
+    for f in config.fixes:
+        if f.startswith("ccm_"):
+            out += [f"{f}@{ccm_suffix(sensor, seed_index, light)}" for light in CCM_TARGETS]
+        elif f != "augmentation":
+            out.append(f)
+    return tuple(out)
 
 
 def effect_views_per_seed(config: StudyConfig) -> int:

@@ -71,13 +71,15 @@ def reading(results: dict, h: dict, meta: dict | None = None) -> list[str]:
         lines.append("- No colour fix was configured (`fixes` holds only `none`), so none is compared.")
     elif h["best_fix_scenario2"] > h["best_fix_baseline"]:
         ci = h["best_fix_ci95"]
-        where = ("chosen on half of the scenario-2 scenes and scored on the other half (where no fix scores "
-                 f"{pct(h['best_fix_baseline'])}%)" if h["chosen_on"] == "validation scenes" else
+        selection = results.get("fix_selection") or {}
+        where = (f"chosen on validation scenes and scored on test scenes only ({selection.get('split')}; no fix "
+                 f"scores {pct(h['best_fix_baseline'])}% there)" if h["chosen_on"] == "validation scenes" else
                  "chosen on the same test scenes it is scored on, so the figure is optimistic")
-        lines.append(f"- The best colour fix is `{h['best_fix']}`: scenario 2 at {pct(h['best_fix_scenario2'])}%, "
+        on = " on the test scenes" if h["chosen_on"] == "validation scenes" else ""
+        lines.append(f"- The best colour fix is `{h['best_fix']}`: scenario 2 at {pct(h['best_fix_scenario2'])}%{on}, "
                      f"recovering {pct(h['best_fix_recovered'])}% [{pct(ci[0])}, {pct(ci[1])}] of the gap. It is "
                      f"{where}; the whole gap includes the change of scene, pose and lighting that no colour "
-                     "fix can touch" + sensor_share(results, h["best_fix"]) + ".")
+                     "fix can touch" + sensor_share(results.get("fix_selection")) + ".")
     else:
         lines.append(f"- No colour fix beats no normalisation on scenario 2 here (the best, `{h['best_fix']}`, "
                      f"chosen on {h['chosen_on']}, reaches {pct(h['best_fix_scenario2'])}% against "

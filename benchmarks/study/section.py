@@ -37,8 +37,8 @@ class Context:
         ``progress(description, total)`` makes a progress bar (or None: none).
     outcomes : dict of str to Outcome
         Outcomes one section hands to a later one (``"scenario1"`` and ``"scenario2"``: the
-        main classifier's Table I outcomes; ``"rig_lab"``: the decomposition's rig on
-        scenario 2's scenes and light).
+        main classifier's Table I outcomes; ``"rig_lab"`` and ``"rig_studio"``: the
+        decomposition's rig on scenario 2's drops under the lab's light and the studio's).
     """
 
     config: StudyConfig

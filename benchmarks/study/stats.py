@@ -1,6 +1,6 @@
 """Accuracy with uncertainty: cluster-bootstrap intervals (the resampled unit, a scene or an
-object, named explicitly), paired differences and shares, the difference a run can detect,
-the spread over seeds."""
+object, named explicitly), paired differences and shares, many settings compared with one
+(Holm's adjustment), the difference a run can detect, the spread over seeds."""
 
 from __future__ import annotations
 
@@ -215,6 +215,118 @@ def recovery(base, fixed, clusters, reference: float, **kwargs) -> Interval:
         return np.where(gap > 1e-12, (m[..., 1] - m[..., 0]) / np.where(gap > 1e-12, gap, 1.0), np.nan)
 
     return cluster_bootstrap(cols, clusters, share, **kwargs)
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjustment of ``p_values`` (m,) for comparing m things at once (Holm
+    1979): the k-th smallest p times (m - k + 1), made non-decreasing in that order and capped
+    at 1; reject where the adjusted p is below the level. NaN p-values are left out of m and
+    stay NaN. Returns (m,) float in the order given."""
+    # A few lines here: scipy has no Holm adjustment, and statsmodels is not a dependency.
+    p = np.asarray(p_values, dtype=float)
+    if p.ndim != 1:
+        raise ValueError(f"p_values must be (m,), got shape {p.shape}")
+    out = np.full(p.shape, np.nan)
+    finite = np.flatnonzero(np.isfinite(p))
+    order = finite[np.argsort(p[finite], kind="stable")]
+    scaled = p[order] * (len(order) - np.arange(len(order)))
+    out[order] = np.minimum(1.0, np.maximum.accumulate(scaled))
+    return out
+
+
+@dataclass(frozen=True)
+class Comparisons:
+    """Every column of paired samples against one reference column, on the same resampled
+    clusters (:func:`paired_comparisons`).
+
+    Attributes
+    ----------
+    difference : (j,) float
+        mean(column) - mean(reference) (0 for the reference itself).
+    low, high : (j,) float
+        Percentile bootstrap interval of each difference (unadjusted).
+    p : (j,) float
+        Two-sided bootstrap p-value of each difference (NaN for the reference).
+    p_holm : (j,) float
+        ``p`` adjusted with :func:`holm` over the j - 1 comparisons.
+    level : float
+        Coverage of the intervals; a difference is resolved where ``p_holm < 1 - level``.
+    unit : str
+        What was resampled.
+    clusters : int
+        Number of clusters resampled.
+    resamples : int
+        Bootstrap resamples (the smallest p-value they give is 2 / (resamples + 1)).
+    """
+
+    difference: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    p: np.ndarray
+    p_holm: np.ndarray
+    level: float
+    unit: str
+    clusters: int
+    resamples: int
+
+    @property
+    def resolved(self) -> np.ndarray:
+        """(j,) bool: differences that stay significant after Holm's adjustment."""
+        return np.nan_to_num(self.p_holm, nan=1.0) < 1 - self.level
+
+
+def paired_comparisons(values, clusters, reference: int, *, rng: np.random.Generator, resamples: int = 1000,
+                       level: float = 0.95, unit: str = "scene") -> Comparisons:
+    """Each column of ``values`` against column ``reference`` by a paired cluster bootstrap:
+    one set of resampled clusters for every column (each comparison sees the same scenes in
+    both of its settings, and all comparisons the same resamples), the difference of the
+    pooled means as in :func:`cluster_bootstrap` (clusters weigh by their size).
+
+    The p-value of a difference is twice the smaller share of resampled differences on either
+    side of zero, each counted with one added to numerator and denominator (the smallest
+    level at which the percentile interval excludes zero; Davison and Hinkley 1997, Sec. 4.4),
+    capped at 1; the p-values are adjusted with :func:`holm` over the comparisons.
+
+    Parameters
+    ----------
+    values : (n, j) float
+        Per-sample values (1.0 for a correct prediction) of j settings on the same samples.
+    clusters : (n,) hashable
+        Cluster label of each sample.
+    reference : int
+        Column every other is compared with.
+    rng : numpy.random.Generator
+    resamples : int
+    level : float in (0, 1)
+    unit : str
+    """
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    if int(resamples) < 2:
+        raise ValueError(f"resamples must be at least 2, got {resamples}")
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim != 2 or not 0 <= reference < values.shape[1]:
+        raise ValueError(f"values must be (n, j) with reference in [0, j), got shape {values.shape} "
+                         f"and reference {reference}")
+    j = values.shape[1]
+    nan = np.full(j, np.nan)
+    if values.shape[0] == 0:
+        return Comparisons(nan, nan, nan, nan, nan, level, unit, 0, int(resamples))
+    totals, counts = _cluster_totals(values, clusters)
+    means = totals.sum(0) / counts.sum()
+    difference = means - means[reference]
+    k = len(counts)
+    if k < 2:
+        return Comparisons(difference, nan, nan, nan, nan, level, unit, k, int(resamples))
+    draws = rng.integers(0, k, size=(int(resamples), k))
+    boot = totals[draws].sum(1) / counts[draws].sum(1)[:, None]  # (resamples, j)
+    d = boot - boot[:, [reference]]
+    tail = (1 - level) / 2 * 100
+    low, high = np.percentile(d, [tail, 100 - tail], axis=0)
+    below, above = (d <= 0).sum(0), (d >= 0).sum(0)
+    p = np.minimum(1.0, 2 * (np.minimum(below, above) + 1) / (int(resamples) + 1))
+    p[reference] = np.nan
+    return Comparisons(difference, low, high, p, holm(p), level, unit, k, int(resamples))
 
 
 def cluster_split(clusters, strata, rng: np.random.Generator, share: float = 0.5) -> np.ndarray:

@@ -64,11 +64,16 @@ def test_report_and_results_agree(tiny_study):
     assert sum(p["difference"] for p in dec["parts"].values()) == pytest.approx(dec["gap"])
     row = results["results"]["table1"]["kinect_v1"]["network"]["shape+visual"]
     assert dec["gap"] == pytest.approx(row["scenario1"]["accuracy"] - row["scenario2"]["accuracy"], abs=1e-9)
-    assert "sensor_recovered" in results["results"]["fixes"]["grey_world"]
+    fixes = results["results"]["fixes"]
+    assert {"sensor_recovered", "lighting_sensor_recovered"} <= set(fixes["grey_world"])
+    assert fixes["ccm_cheung@lab"]["target"] == {"sensor": "ycb_rig", "lighting": "lab"}
+    assert fixes["ccm_cheung@studio"]["target"]["lighting"] == "studio" and "ccm_cheung" not in fixes
     cal = results["results"]["calibration"]
     frame = cal["frames"]["kinect_v1/0"]
     assert frame["patches_used"] == 24 and min(frame["patch_pixels"]) >= cal["placement"]["min_patch_px"]
-    assert set(frame["fits"]) == {"ccm_cheung"} and len(frame["fits"]["ccm_cheung"]) == 3
+    assert set(frame["fits"]) == {"lab", "studio"} and len(frame["fits"]["lab"]["ccm_cheung"]) == 3
+    assert frame["fits"]["lab"] != frame["fits"]["studio"]  # two targets, two matrices
+    assert frame["targets"]["lab"]["patches_used"] == 24
     assert cal["augmentation_span"]["brightness_sigma"] * cal["augmentation_span"]["z95"] >= \
         abs(frame["shift"]["brightness"])
     assert cal["spectral_linearity"]["kinect_v1"]["in_scene"] < 1e-5
@@ -76,8 +81,11 @@ def test_report_and_results_agree(tiny_study):
     sections = results["timings"]["sections_cpu_s"]  # a fresh cache: every section did work
     assert {"scenario1", "scenario2", "effects", "decomposition", "multi"} <= set(sections)
     assert all(v > 0 for v in sections.values())
-    if results["results"]["fix_selection"] is not None:
-        assert results["results"]["fix_selection"]["split_seed"] == [0, 11]
+    selection = results["results"]["fix_selection"]
+    if selection is not None:
+        assert selection["split_seed"] == [0, 11]
+        assert selection["split"] in report and "Holm-adjusted p" in report
+        assert set(selection["comparisons"]["rows"]) == set(fixes) - {selection["best"]}
     assert results["seeds"]["fix_selection_split"] == [0, 11]
 
 

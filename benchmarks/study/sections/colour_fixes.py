@@ -1,8 +1,22 @@
 """Which colour fix wins back how much: every fix of the config on the main sensor's scenario-2
-scenes (shape + visual, the main classifier), its share of the gap and of the sensor part
-recovered, the best fix chosen on validation scenes and scored on the others; and the
-in-scene calibration the ``ccm_*`` fixes and the augmentation are fitted on. The fixes' columns
-are extracted by scenario 1 and 2's jobs: this section plans none of its own."""
+scenes (shape + visual, the main classifier), its share of the gap recovered and of the part
+of it the fix aims at; the best fix chosen on validation scenes and every figure of it scored
+on the test scenes, with each other fix compared with it there (Holm's adjustment); and the
+in-scene calibration the ``ccm_*`` fixes and the augmentation are fitted on.
+
+A calibration has a row per target light (:data:`benchmarks.study.calibration.CCM_TARGETS`):
+fitted onto the rig's view of the chart under the lab's light it aims at the sensor part (the
+rig against the Kinect on the same drops and light, the decomposition's A4), under the studio
+light at the lighting and sensor parts together (the rig under the studio light on the same
+drops, A3, against the Kinect). Every row reports both shares.
+
+The fixes' columns are extracted by scenario 1 and 2's jobs: this section plans none of its
+own. Each fix of the config draws its row's intervals from the analysis' shared stream, one
+row per fix (a calibration's first target); what the section adds beyond that (the other
+targets' rows, the lighting + sensor shares, the best fix's test-scene figures but its gap
+share, the comparisons) draws from its own stream (:data:`OWN_KEY`), so that the number of
+targets and comparisons leaves the sections after this one, which draw from the shared
+stream, as they are."""
 
 from __future__ import annotations
 
@@ -12,6 +26,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..calibration import CCM_TARGETS
 from ..config import StudyConfig
 from ..evaluate import Outcome, paired_change, recovered_interval, scenario1, scenario2
 from ..figures import save
@@ -20,19 +35,32 @@ from ..markdown import cell, pct
 from ..results import StudyResults
 from ..samples import samples, trainable
 from ..section import Context, Section
-from ..stats import cluster_split, paired_ratio, recovery
+from ..stats import cluster_bootstrap, cluster_split, paired_comparisons, paired_ratio, recovery
 
 #: Key of the validation/test split's random stream under the master seed (its own stream:
 #: the split does not move when the bootstrap draws more or fewer resamples).
 SPLIT_KEY = 11
+#: Key of the section's own random stream under the master seed (see the module notes).
+OWN_KEY = 12
+#: The parts a fix's recovery is measured against, by results key: the rig's outcome that
+#: closes the part (a key of the analysis' outcomes) and what the part is.
+PARTS = {"sensor_recovered": ("rig_lab", "the sensor part: the rig under the lab light against the Kinect"),
+         "lighting_sensor_recovered": ("rig_studio", "the lighting and sensor parts: the rig under the studio "
+                                                     "light against the Kinect")}
+#: The rig's view a calibration row is fitted onto, by target light.
+TARGET_NAMES = {"lab": "the rig under the lab light", "studio": "the rig under the studio light"}
 
 
-def fixes_section(config: StudyConfig, results, net: str, rng, rig_lab: Outcome | None = None) -> dict:
-    """For each fix: scenario-1 and scenario-2 accuracy (main sensor, shape + visual), and the
-    share of the gap it recovers, with intervals; with ``rig_lab`` (the rig on scenario 2's
-    scenes and light, the decomposition's A4) also the share of the sensor part it recovers;
-    and the best fix chosen on half of the scenario-2 scenes and scored on the other half
-    (:func:`fix_selection`)."""
+def row_name(fix: str, light: str | None = None) -> str:
+    """The name of a fix's row: the fix, and for a calibration its target light
+    (``ccm_cheung@lab``)."""
+    return fix if light is None else f"{fix}@{light}"
+
+
+def fix_rows(config: StudyConfig, results, net: str) -> dict[str, dict]:
+    """Each row's outcomes on the main sensor, by :func:`row_name`: ``o1`` (scenario 1) and
+    ``o2`` (scenario 2), ``target`` (a calibration's target light, else None) and ``primary``
+    (the row a fix of the config draws from the shared stream)."""
     sensor = config.s2_sensors[0]
     seeds = learning_seeds(config)
     train_cols = {f: i for i, f in enumerate(train_fixes(config))}
@@ -41,26 +69,47 @@ def fixes_section(config: StudyConfig, results, net: str, rng, rig_lab: Outcome 
     for fix in config.fixes:
         if fix == "augmentation":
             train = trainable(samples(results[Phase("scenario1")], train_cols["none"], augmented=True))[0]
-            test_col = test_cols["none"]
         else:
             train = trainable(samples(results[Phase("scenario1")], train_cols.get(fix, train_cols["none"])))[0]
-            test_col = test_cols[f"{fix}@{ccm_suffix(sensor, 0)}" if fix.startswith("ccm_") else fix]
-        tests = [samples(results[Phase("scenario2", sensor, s)], test_col) for s in range(config.seeds)]
         o1 = scenario1(net, train, "shape+visual", seeds)
-        o2 = scenario2(net, train, tests, "shape+visual", seeds)
-        rows[fix] = {"o1": o1, "o2": o2}
+        targets = CCM_TARGETS if fix.startswith("ccm_") else (None,)
+        for i, light in enumerate(targets):
+            column = ("none" if fix == "augmentation" else fix if light is None
+                      else f"{fix}@{ccm_suffix(sensor, 0, light)}")
+            tests = [samples(results[Phase("scenario2", sensor, s)], test_cols[column]) for s in range(config.seeds)]
+            rows[row_name(fix, light)] = {"o1": o1, "o2": scenario2(net, train, tests, "shape+visual", seeds),
+                                          "target": light, "primary": i == 0}
+    return rows
+
+
+def fixes_section(config: StudyConfig, results, net: str, rng, rigs: dict | None = None,
+                  own: np.random.Generator | None = None) -> tuple[dict, dict | None]:
+    """For each row (:func:`fix_rows`): scenario-1 and scenario-2 accuracy (main sensor, shape +
+    visual), the share of the gap it recovers and the change against none, with intervals;
+    with ``rigs`` (the analysis' outcomes ``rig_lab`` and ``rig_studio``) also the share of
+    each part of :data:`PARTS` it recovers; and the best fix chosen on validation scenes and
+    scored on the test scenes (:func:`fix_selection`). ``own``: the section's own stream
+    (default :func:`own_rng`)."""
+    rigs = rigs or {}
+    own = own_rng(config) if own is None else own
+    rows = fix_rows(config, results, net)
     base = rows["none"]  # the config always holds the baseline
     s1_base = float(np.mean(base["o1"].accuracies))
     out = {}
-    for fix, r in rows.items():
-        point, lo, hi = recovered_interval(base["o2"], r["o2"], s1_base, rng, config.bootstrap)
-        out[fix] = {"scenario1": r["o1"].summary(rng, config.bootstrap),
-                    "scenario2": r["o2"].summary(rng, config.bootstrap),
-                    "gap_recovered": {"share": point, "ci95": [lo, hi], "unit": base["o2"].unit},
-                    "change": paired_change(base["o2"], r["o2"], rng, config.bootstrap)}
-        if rig_lab is not None:
-            out[fix]["sensor_recovered"] = sensor_recovery(base["o2"], r["o2"], rig_lab, rng, config.bootstrap)
-    return out, fix_selection(rows, s1_base, rng, config.bootstrap, split_rng(config))
+    for name, r in rows.items():
+        stream = rng if r["primary"] else own
+        point, lo, hi = recovered_interval(base["o2"], r["o2"], s1_base, stream, config.bootstrap)
+        out[name] = {"scenario1": r["o1"].summary(stream, config.bootstrap),
+                     "scenario2": r["o2"].summary(stream, config.bootstrap),
+                     "gap_recovered": {"share": point, "ci95": [lo, hi], "unit": base["o2"].unit},
+                     "change": paired_change(base["o2"], r["o2"], stream, config.bootstrap)}
+        if r["target"] is not None:
+            out[name]["target"] = {"sensor": "ycb_rig", "lighting": r["target"]}
+        for key, (rig, _) in PARTS.items():
+            if rigs.get(rig) is not None:  # the sensor part's share as each fix's row always drew it
+                out[name][key] = part_recovery(base["o2"], r["o2"], rigs[rig],
+                                               stream if key == "sensor_recovered" else own, config.bootstrap)
+    return out, fix_selection(rows, s1_base, rng, config.bootstrap, split_rng(config), rigs, own)
 
 
 def split_rng(config: StudyConfig) -> np.random.Generator:
@@ -69,23 +118,44 @@ def split_rng(config: StudyConfig) -> np.random.Generator:
     return np.random.default_rng([config.seed, SPLIT_KEY])
 
 
-def sensor_recovery(base: Outcome, fixed: Outcome, rig: Outcome, rng, resamples: int) -> dict:
-    """Share of the sensor part (the rig against the Kinect on the same scenes and light) a
-    fix wins back: (fixed - base) / (rig - base), all three on the same pooled samples and
-    resampled together by scene."""
+def own_rng(config: StudyConfig) -> np.random.Generator:
+    """The section's own random stream: the master seed and :data:`OWN_KEY`."""
+    return np.random.default_rng([config.seed, OWN_KEY])
+
+
+def part_recovery(base: Outcome, fixed: Outcome, rig: Outcome, rng, resamples: int,
+                  keep: np.ndarray | None = None) -> dict:
+    """Share of a part (the rig's outcome ``rig`` against the Kinect's ``base``, on the same
+    samples) that a fix wins back: (fixed - base) / (rig - base), all three resampled together
+    by scene; ``part``: rig - base, the points to win back. ``keep`` (n,) bool: only those
+    samples (default all)."""
     b, f, r = base.correct(), fixed.correct(), rig.correct()
     if not len(b) == len(f) == len(r) or len(b) == 0:
-        return {"share": float("nan"), "ci95": [float("nan")] * 2, "unit": base.unit}
-    i = paired_ratio(b, f, b, r, base.clusters(), rng=rng, resamples=resamples, unit=base.unit)
-    return {"share": i.estimate, "ci95": [i.low, i.high], "unit": i.unit, "sensor_part": float(r.mean() - b.mean())}
+        return {"share": float("nan"), "ci95": [float("nan")] * 2, "unit": base.unit, "part": float("nan")}
+    keep = np.ones(len(b), bool) if keep is None else np.asarray(keep, bool)
+    b, f, r = b[keep], f[keep], r[keep]
+    i = paired_ratio(b, f, b, r, base.clusters()[keep], rng=rng, resamples=resamples, unit=base.unit)
+    return {"share": i.estimate, "ci95": [i.low, i.high], "unit": i.unit, "part": float(r.mean() - b.mean())}
 
 
 def fix_selection(rows: dict, s1_accuracy: float, rng, resamples: int,
-                  split: np.random.Generator | None = None) -> dict | None:
-    """The best fix chosen on validation scenes (half of each object's scenario-2 scenes,
-    drawn at random from ``split``, the split's own stream; default ``rng``) and reported on
-    the other half, the test scenes, with intervals from ``rng``; None with fewer than two
-    scenes or no fix but the baseline."""
+                  split: np.random.Generator | None = None, rigs: dict | None = None,
+                  own: np.random.Generator | None = None, level: float = 0.95) -> dict | None:
+    """The best fix chosen on validation scenes and every figure of it reported on the test
+    scenes only; None with fewer than two scenes or no fix but the baseline.
+
+    The validation scenes are a random half of each object's scenario-2 scenes (rounded: of
+    three scenes two), drawn from ``split``, the split's own stream (default ``rng``); the
+    best row is the one most accurate on them. On the test scenes: its accuracy (with an
+    interval), the gap share it recovers (from ``rng``), the shares of the parts of
+    :data:`PARTS` it recovers (with ``rigs``), and every other row (the baseline included)
+    against it, paired on the same resampled test scenes, with Holm's adjustment over the
+    comparisons (:func:`benchmarks.study.stats.paired_comparisons`); those from ``own``
+    (default ``rng``). Nothing reported depends on the validation scenes' outcomes but the
+    choice itself.
+    """
+    rigs = rigs or {}
+    own = rng if own is None else own
     base = rows["none"]["o2"]
     clusters, truth = base.clusters(), np.array(base.y_true)
     validation = cluster_split(clusters, truth, rng if split is None else split)
@@ -97,18 +167,49 @@ def fix_selection(rows: dict, s1_accuracy: float, rng, resamples: int,
     test = ~validation
     b, f = base.correct()[test], rows[best]["o2"].correct()[test]
     r = recovery(b, f, clusters[test], s1_accuracy, rng=rng, resamples=resamples, unit=base.unit)
-    return {"best": best, "chosen_on": "validation scenes", "validation_accuracy": score[best],
-            "validation_scenes": int(len(np.unique(clusters[validation]))),
-            "validation_scene_ids": sorted(np.unique(clusters[validation]).tolist()),
-            "test_scenes": int(len(np.unique(clusters[test]))),
-            "test_accuracy_none": float(b.mean()), "test_accuracy": float(f.mean()),
-            "test_recovered": {"share": r.estimate, "ci95": [r.low, r.high], "unit": r.unit}}
+    n_val, n_test = (int(len(np.unique(clusters[m]))) for m in (validation, test))
+    acc = cluster_bootstrap(f, clusters[test], rng=own, resamples=resamples, unit=base.unit)
+    out = {"best": best, "chosen_on": "validation scenes", "validation_accuracy": score[best],
+           "validation_scenes": n_val, "validation_scene_ids": sorted(np.unique(clusters[validation]).tolist()),
+           "test_scenes": n_test, "split": f"{n_val} validation / {n_test} test scenes",
+           "test_accuracy_none": float(b.mean()), "test_accuracy": float(f.mean()),
+           "test_accuracy_ci95": [acc.low, acc.high],
+           "test_recovered": {"share": r.estimate, "ci95": [r.low, r.high], "unit": r.unit}}
+    for key, (rig, meaning) in PARTS.items():
+        if rigs.get(rig) is not None:
+            out[f"test_{key}"] = {**part_recovery(base, rows[best]["o2"], rigs[rig], own, resamples, test),
+                                  "against": meaning}
+    out["comparisons"] = compare_with_best(rows, best, test, own, resamples, level)
+    return out
+
+
+def compare_with_best(rows: dict, best: str, keep: np.ndarray, rng, resamples: int, level: float = 0.95) -> dict:
+    """Every row against ``best`` on the samples ``keep`` (n,) bool (the test scenes), paired on
+    the same resampled scenes (:func:`benchmarks.study.stats.paired_comparisons`, Holm's
+    adjustment over the comparisons): per row the difference (row - best, points as a share),
+    its unadjusted interval, p and Holm's p, and whether it is resolved (Holm's p below
+    1 - ``level``); the rows resolved and not resolved; the smallest p the resamples give."""
+    names = list(rows)
+    base = rows["none"]["o2"]
+    values = np.stack([rows[n]["o2"].correct()[keep] for n in names], axis=1)
+    c = paired_comparisons(values, base.clusters()[keep], names.index(best), rng=rng, resamples=resamples,
+                           level=level, unit=base.unit)
+    others = [i for i, n in enumerate(names) if n != best]
+    table = {names[i]: {"difference": float(c.difference[i]), "ci95": [float(c.low[i]), float(c.high[i])],
+                        "p": float(c.p[i]), "p_holm": float(c.p_holm[i]), "resolved": bool(c.resolved[i])}
+             for i in others}
+    return {"against": best, "method": "paired cluster bootstrap over test scenes, Holm's adjustment",
+            "unit": c.unit, "clusters": c.clusters, "resamples": c.resamples, "level": level,
+            "comparisons": len(others), "smallest_p": 2 / (c.resamples + 1), "rows": table,
+            "resolved": [n for n in table if table[n]["resolved"]],
+            "not_resolved": [n for n in table if not table[n]["resolved"]]}
 
 
 def analyse(ctx: Context) -> dict:
     """Every fix's row and the fix selection (:func:`fixes_section`), the latter with its
     split's seed."""
-    fixes, selection = fixes_section(ctx.config, ctx.results, ctx.net, ctx.rng, ctx.outcomes.get("rig_lab"))
+    rigs = {rig: ctx.outcomes.get(rig) for rig, _ in PARTS.values()}
+    fixes, selection = fixes_section(ctx.config, ctx.results, ctx.net, ctx.rng, rigs)
     if selection is not None:
         selection["split_seed"] = [ctx.config.seed, SPLIT_KEY]
     return {"fixes": fixes, "fix_selection": selection}
@@ -179,30 +280,86 @@ def calibration_md(results: dict, figures: dict) -> list[str]:
     return lines
 
 
-def sensor_share(results: dict, fix: str) -> str:
-    """", and it recovers x% [lo, hi] of the sensor part alone" when the decomposition ran."""
-    r = results["fixes"].get(fix, {}).get("sensor_recovered")
+def _share(r: dict | None) -> str:
+    """"x [lo, hi]" of a share in percent, "-" where there is none."""
     if not r or r["share"] != r["share"]:
+        return "-"
+    return f"{pct(r['share'])} [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}]"
+
+
+def sensor_share(selection: dict | None) -> str:
+    """"; on the same test scenes it recovers x% [lo, hi] of the sensor part ..." from the fix
+    selection's test-scene figures, when the decomposition ran."""
+    if not selection:
         return ""
-    return (f"; against the sensor part alone (the rig against the Kinect on the same scenes and light) it "
-            f"recovers {pct(r['share'])}% [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}] (on every scenario-2 scene)")
+    parts = [f"{_share(selection[f'test_{key}'])}% of {meaning}" for key, (_, meaning) in PARTS.items()
+             if selection.get(f"test_{key}") and selection[f"test_{key}"]["share"] == selection[f"test_{key}"]["share"]]
+    return "; on the same test scenes it recovers " + " and ".join(parts) if parts else ""
+
+
+def target_text(row: dict) -> str:
+    """The target a row's calibration was fitted onto, "-" for a fix without one."""
+    return TARGET_NAMES.get(row.get("target", {}).get("lighting"), "-")
 
 
 def markdown(results: dict, figures: dict[str, str]) -> list[str]:
-    """Section 4 of the report: the fixes' table, the calibration chart's record, the chart."""
+    """Section 4 of the report: the fixes' table, the best fix on the test scenes and the
+    comparisons with it, the calibration chart's record, the chart."""
+    fixes = results["fixes"]
+    scenes = fixes["none"]["scenario2"].get("clusters")
     lines = ["", "## 4. Colour fixes", "",
-             "| fix | scenario 1 | scenario 2 | change against none (points, paired scene interval) "
-             "| gap recovered (%) | sensor part recovered (%) |", "| --- | --- | --- | --- | --- | --- |"]
-    for fix, row in results["fixes"].items():
-        g = row["gap_recovered"]
+             f"Every row on every scenario-2 scene ({scenes} scenes of the main sensor, shape + visual). A "
+             "calibration (`ccm_*`) has a row per target: fitted onto the rig's view of the in-scene chart under "
+             "the lab light it aims at the **sensor part** (the rig under the lab light against the Kinect, on the "
+             "same drops), under the studio light at the **lighting and sensor parts** together (the rig under the "
+             "studio light against the Kinect). Every row reports its share of both; a fix recovers more than "
+             "100% of a part where it also undoes some of another.", "",
+             "| fix | calibration target | scenario 1 | scenario 2 | change against none (points, paired scene "
+             "interval) | gap recovered (%) | sensor part recovered (%; against the rig under the lab light) "
+             "| lighting + sensor recovered (%; against the rig under the studio light) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for fix, row in fixes.items():
         c = row.get("change", {"difference": float("nan"), "ci95": [float("nan")] * 2})
-        sr = row.get("sensor_recovered", {"share": float("nan"), "ci95": [float("nan")] * 2})
-        lines.append(f"| {fix} | {cell(row['scenario1'])} | {cell(row['scenario2'])} | "
+        lines.append(f"| {fix} | {target_text(row)} | {cell(row['scenario1'])} | {cell(row['scenario2'])} | "
                      f"{pct(c['difference'])} [{pct(c['ci95'][0])}, {pct(c['ci95'][1])}] | "
-                     f"{pct(g['share'])} [{pct(g['ci95'][0])}, {pct(g['ci95'][1])}] | "
-                     f"{pct(sr['share'])} [{pct(sr['ci95'][0])}, {pct(sr['ci95'][1])}] |")
+                     f"{_share(row['gap_recovered'])} | {_share(row.get('sensor_recovered'))} | "
+                     f"{_share(row.get('lighting_sensor_recovered'))} |")
+    lines += selection_md(results.get("fix_selection"))
     lines += calibration_md(results, figures)
     return lines + ["", f"![fixes]({figures['fixes']})"]
+
+
+def selection_md(sel: dict | None) -> list[str]:
+    """The best fix's test-scene figures and the comparisons of every row with it."""
+    if not sel:
+        return []
+    lines = ["", f"**The best fix, on test scenes only.** `{sel['best']}` is the most accurate on the validation "
+             f"scenes ({pct(sel['validation_accuracy'])}%; the split: {sel['split']}, each object's scenes "
+             f"shared out at random). On the {sel['test_scenes']} test scenes it reaches "
+             f"{pct(sel['test_accuracy'])}% [{pct(sel['test_accuracy_ci95'][0])}, "
+             f"{pct(sel['test_accuracy_ci95'][1])}] (no fix there: {pct(sel['test_accuracy_none'])}%) and "
+             f"recovers {_share(sel['test_recovered'])}% of the gap" + sensor_share(sel) + "."]
+    comp = sel.get("comparisons")
+    if not comp or not comp["rows"]:
+        return lines
+    lines += ["", f"Each row against `{comp['against']}` on the same test scenes ({comp['clusters']} scenes "
+              f"resampled together for both, {comp['resamples']} resamples; p two-sided, adjusted with Holm's method "
+              f"over the {comp['comparisons']} comparisons):", "",
+              f"| fix | against `{comp['against']}` (points) | 95% interval | p | Holm-adjusted p | resolved |",
+              "| --- | --- | --- | --- | --- | --- |"]
+    for name, r in comp["rows"].items():
+        lines.append(f"| {name} | {pct(r['difference'])} | [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}] | "
+                     f"{r['p']:.3f} | {r['p_holm']:.3f} | {'yes' if r['resolved'] else 'no'} |")
+    alpha = 1 - comp["level"]
+    resolved = ", ".join(f"`{n}`" for n in comp["resolved"]) or "none"
+    lines += ["", f"The run resolves the difference from `{comp['against']}` (Holm-adjusted p below {alpha:.2f}) of: "
+              f"{resolved}; it cannot resolve it for the other {len(comp['not_resolved'])} rows, which on these test "
+              "scenes are not shown to differ from the best."]
+    if comp["smallest_p"] * comp["comparisons"] >= alpha:
+        lines.append(f"With {comp['resamples']} resamples the smallest p is {comp['smallest_p']:.4f}, so Holm's "
+                     f"adjustment over {comp['comparisons']} comparisons cannot fall below {alpha:.2f}: no "
+                     "difference can be resolved at this size (more resamples, `bootstrap`, lift that floor).")
+    return lines
 
 
 def fixes_chart(results: dict, path: Path) -> str:

@@ -163,13 +163,14 @@ def decompose(outcomes: dict[str, Outcome], rng: np.random.Generator, resamples:
 
 
 def decomposition_section(config: StudyConfig, results, train: Samples, o1: Outcome, o2: Outcome,
-                          net: str, rng) -> tuple[dict | None, Outcome | None]:
+                          net: str, rng) -> tuple[dict | None, dict[str, Outcome]]:
     """The matched decomposition of the headline gap (:func:`decompose`, from the main
-    classifier's scenario-1 and scenario-2 outcomes ``o1`` and ``o2``) and the rig's outcome
-    on scenario 2's scenes and light (A4, for the fixes' recovery of the sensor part); (None,
-    None) when the study did not plan it."""
+    classifier's scenario-1 and scenario-2 outcomes ``o1`` and ``o2``) and the rig's outcomes
+    on scenario 2's drops for the fixes' recoveries: ``rig_lab`` under its light (A4, the
+    sensor part) and ``rig_studio`` under the studio light (A3, lighting and sensor); (None,
+    {}) when the study did not plan it."""
     if not config.decomposition or not any(p.section == "decomposition" for p in results):
-        return None, None
+        return None, {}
     seeds = learning_seeds(config)
     outcomes = {"protocol_split": o1, "kinect": o2}
     for name in PHASES:
@@ -180,16 +181,17 @@ def decomposition_section(config: StudyConfig, results, train: Samples, o1: Outc
     arcs = arcs_of(results[Phase("scenario1")], config.s1_orientations)
     keep = np.isin(full.y, np.unique(train.y))  # the trainable classes, as ``train`` holds
     outcomes["heldout_orientations"] = heldout_orientations(net, train, arcs[keep], seeds)
-    return decompose(outcomes, rng, config.bootstrap), outcomes["lab_light"]
+    return (decompose(outcomes, rng, config.bootstrap),
+            {"rig_lab": outcomes["lab_light"], "rig_studio": outcomes["dropped"]})
 
 
 def analyse(ctx: Context) -> dict:
     """The decomposition (None when the study did not plan it), from the main classifier's
-    Table I outcomes; hands the rig's outcome on scenario 2's scenes and light on as
-    ``rig_lab`` (None without a decomposition)."""
-    parts, ctx.outcomes["rig_lab"] = decomposition_section(ctx.config, ctx.results, ctx.train,
-                                                           ctx.outcomes["scenario1"], ctx.outcomes["scenario2"],
-                                                           ctx.net, ctx.rng)
+    Table I outcomes; hands the rig's outcomes on scenario 2's drops on as ``rig_lab`` and
+    ``rig_studio`` (neither without a decomposition)."""
+    parts, rigs = decomposition_section(ctx.config, ctx.results, ctx.train, ctx.outcomes["scenario1"],
+                                        ctx.outcomes["scenario2"], ctx.net, ctx.rng)
+    ctx.outcomes.update(rigs)
     return {"decomposition": parts}
 
 
