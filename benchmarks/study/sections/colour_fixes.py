@@ -219,6 +219,14 @@ def _gain(log_value: float) -> str:
     return f"x{math.exp(log_value):.2f}"
 
 
+def _residuals(frame: dict) -> str:
+    """The 3x3 fit's residual onto each target ("lab 1.2%; studio 2.3%"), or onto the one."""
+    targets = frame.get("targets")
+    if not targets:
+        return f"{pct(frame['fit_residual_after_chain'])}%"
+    return "; ".join(f"{light} {pct(t['fit_residual_after_chain'])}%" for light, t in targets.items())
+
+
 def calibration_md(results: dict, figures: dict) -> list[str]:
     """Where the calibration chart stood and what it measured: per Kinect and seed the chart in
     the scene, its patches' pixels, the shift to the rig's view; the augmentation's span beside
@@ -232,13 +240,15 @@ def calibration_md(results: dict, figures: dict) -> list[str]:
              "camera, and is seen through the full sensor chain (automatic exposure and white balance meter the "
              f"frame with the chart in it); the objects' own scenario-2 frames are rendered "
              f"{place.get('objects_frames', 'without the chart')}. The rig sees the same scene from the same pose "
-             f"under the {place['target_lighting']} light. Each patch's pixels come from the render (where the "
+             f"under each calibration target's light ({', '.join(place.get('ccm_targets', [place['target_lighting']]))}"
+             f"; the shift below is against the {place['target_lighting']} light, the one the augmentation "
+             "spans). Each patch's pixels come from the render (where the "
              f"pixel's ray meets the chart's plane at the rendered depth), eroded by {place['patch_margin_px']} px "
              f"and averaged in linear RGB; patches with fewer than {place['min_patch_px']} px in either view are "
              "left out of the fit.", "",
              "| sensor / seed | chart centre (m) | camera distance (m) | patches used | "
              "pixels per patch (min-max; rig) | shift to the rig: brightness, R G B chroma "
-             "| 3x3 fit residual after the chains |",
+             "| 3x3 fit residual after the chains, by target |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for name, f in cal["frames"].items():
         px, rig = f["patch_pixels"], f["rig_patch_pixels"]
@@ -247,7 +257,7 @@ def calibration_md(results: dict, figures: dict) -> list[str]:
         lines.append(f"| {name} | {centre} | {f['camera_distance_m']:.2f} | {f['patches_used']} of 24 | "
                      f"{min(px)}-{max(px)}; {min(rig)}-{max(rig)} | "
                      f"{_gain(sh['brightness'])}, {' '.join(_gain(v) for v in sh['chroma'])} | "
-                     f"{pct(f['fit_residual_after_chain'])}% |")
+                     f"{_residuals(f)} |")
     span = cal.get("augmentation_span")
     if span:
         z = span["z95"]
