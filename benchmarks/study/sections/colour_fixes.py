@@ -106,7 +106,7 @@ def fixes_section(config: StudyConfig, results, net: str, rng, rigs: dict | None
         if r["target"] is not None:
             out[name]["target"] = {"sensor": "ycb_rig", "lighting": r["target"]}
         for key, (rig, _) in PARTS.items():
-            if rigs.get(rig) is not None:  # the sensor part's share as each fix's row always drew it
+            if rigs.get(rig) is not None:  # the sensor share on the row's stream, the other on its own
                 out[name][key] = part_recovery(base["o2"], r["o2"], rigs[rig],
                                                stream if key == "sensor_recovered" else own, config.bootstrap)
     return out, fix_selection(rows, s1_base, rng, config.bootstrap, split_rng(config), rigs, own)
