@@ -72,8 +72,8 @@ def reading(results: dict, h: dict, meta: dict | None = None) -> list[str]:
     elif h["best_fix_scenario2"] > h["best_fix_baseline"]:
         ci = h["best_fix_ci95"]
         selection = results.get("fix_selection") or {}
-        where = (f"chosen on validation scenes and scored on test scenes only ({selection.get('split')}; no fix "
-                 f"scores {pct(h['best_fix_baseline'])}% there)" if h["chosen_on"] == "validation scenes" else
+        where = (f"chosen on validation scenes and scored on test scenes only ({selection.get('split')}; "
+                 f"{pct(h['best_fix_baseline'])}% there without a fix)" if h["chosen_on"] == "validation scenes" else
                  "chosen on the same test scenes it is scored on, so the figure is optimistic")
         on = " on the test scenes" if h["chosen_on"] == "validation scenes" else ""
         lines.append(f"- The best colour fix is `{h['best_fix']}`: scenario 2 at {pct(h['best_fix_scenario2'])}%{on}, "

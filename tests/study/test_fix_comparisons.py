@@ -60,7 +60,7 @@ def test_the_selection_compares_every_fix_with_the_best_on_the_test_scenes():
     assert sel["split"] == f"{sel['validation_scenes']} validation / {sel['test_scenes']} test scenes"
     assert sel["validation_scenes"] + sel["test_scenes"] == SCENES
     text = "\n".join(selection_md(sel))
-    assert "| worse |" in text and "`none`, `worse`" in text and sel["split"] in text
+    assert "| worse |" in text and "of `none`, `worse`;" in text and sel["split"] in text
 
 
 def test_too_few_resamples_for_holm_are_said_to_resolve_nothing():
@@ -68,7 +68,8 @@ def test_too_few_resamples_for_holm_are_said_to_resolve_nothing():
             "worse": {"o2": outcome(planted(0.3, 2))}}
     sel = fix_selection(rows, 1.0, np.random.default_rng(0), 20, np.random.default_rng(1))
     assert sel["comparisons"]["resolved"] == []  # the smallest p, 2/21, times 2 is above 0.05
-    assert "no difference can be resolved at this size" in "\n".join(selection_md(sel))
+    text = "\n".join(selection_md(sel))
+    assert "resolves none of the 2 differences" in text and "no difference can be resolved at this size" in text
 
 
 def _selection(rows, rigs):

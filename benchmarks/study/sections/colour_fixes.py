@@ -44,9 +44,9 @@ SPLIT_KEY = 11
 OWN_KEY = 12
 #: The parts a fix's recovery is measured against, by results key: the rig's outcome that
 #: closes the part (a key of the analysis' outcomes) and what the part is.
-PARTS = {"sensor_recovered": ("rig_lab", "the sensor part: the rig under the lab light against the Kinect"),
-         "lighting_sensor_recovered": ("rig_studio", "the lighting and sensor parts: the rig under the studio "
-                                                     "light against the Kinect")}
+PARTS = {"sensor_recovered": ("rig_lab", "the sensor part (the rig under the lab light against the Kinect)"),
+         "lighting_sensor_recovered": ("rig_studio", "the lighting and sensor parts (the rig under the studio "
+                                                     "light against the Kinect)")}
 #: The rig's view a calibration row is fitted onto, by target light.
 TARGET_NAMES = {"lab": "the rig under the lab light", "studio": "the rig under the studio light"}
 
@@ -290,11 +290,11 @@ def calibration_md(results: dict, figures: dict) -> list[str]:
     return lines
 
 
-def _share(r: dict | None) -> str:
-    """"x [lo, hi]" of a share in percent, "-" where there is none."""
+def _share(r: dict | None, unit: str = "") -> str:
+    """"x [lo, hi]" of a share in percent (``unit`` after x), "-" where there is none."""
     if not r or r["share"] != r["share"]:
         return "-"
-    return f"{pct(r['share'])} [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}]"
+    return f"{pct(r['share'])}{unit} [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}]"
 
 
 def sensor_share(selection: dict | None) -> str:
@@ -302,7 +302,7 @@ def sensor_share(selection: dict | None) -> str:
     selection's test-scene figures, when the decomposition ran."""
     if not selection:
         return ""
-    parts = [f"{_share(selection[f'test_{key}'])}% of {meaning}" for key, (_, meaning) in PARTS.items()
+    parts = [f"{_share(selection[f'test_{key}'], '%')} of {meaning}" for key, (_, meaning) in PARTS.items()
              if selection.get(f"test_{key}") and selection[f"test_{key}"]["share"] == selection[f"test_{key}"]["share"]]
     return "; on the same test scenes it recovers " + " and ".join(parts) if parts else ""
 
@@ -348,7 +348,7 @@ def selection_md(sel: dict | None) -> list[str]:
              f"shared out at random). On the {sel['test_scenes']} test scenes it reaches "
              f"{pct(sel['test_accuracy'])}% [{pct(sel['test_accuracy_ci95'][0])}, "
              f"{pct(sel['test_accuracy_ci95'][1])}] (no fix there: {pct(sel['test_accuracy_none'])}%) and "
-             f"recovers {_share(sel['test_recovered'])}% of the gap" + sensor_share(sel) + "."]
+             f"recovers {_share(sel['test_recovered'], '%')} of the gap" + sensor_share(sel) + "."]
     comp = sel.get("comparisons")
     if not comp or not comp["rows"]:
         return lines
@@ -361,10 +361,15 @@ def selection_md(sel: dict | None) -> list[str]:
         lines.append(f"| {name} | {pct(r['difference'])} | [{pct(r['ci95'][0])}, {pct(r['ci95'][1])}] | "
                      f"{r['p']:.3f} | {r['p_holm']:.3f} | {'yes' if r['resolved'] else 'no'} |")
     alpha = 1 - comp["level"]
-    resolved = ", ".join(f"`{n}`" for n in comp["resolved"]) or "none"
-    lines += ["", f"The run resolves the difference from `{comp['against']}` (Holm-adjusted p below {alpha:.2f}) of: "
-              f"{resolved}; it cannot resolve it for the other {len(comp['not_resolved'])} rows, which on these test "
-              "scenes are not shown to differ from the best."]
+    if comp["resolved"]:
+        resolved = ", ".join(f"`{n}`" for n in comp["resolved"])
+        lines += ["", f"The run resolves the differences from `{comp['against']}` (Holm-adjusted p below {alpha:.2f}) "
+                  f"of {resolved}; it cannot resolve those of the other {len(comp['not_resolved'])} rows, which on "
+                  "these test scenes are not shown to differ from the best."]
+    else:
+        lines += ["", f"The run resolves none of the {comp['comparisons']} differences from `{comp['against']}` "
+                  f"(no Holm-adjusted p below {alpha:.2f}): on these test scenes no row is shown to differ from "
+                  "the best."]
     if comp["smallest_p"] * comp["comparisons"] >= alpha:
         lines.append(f"With {comp['resamples']} resamples the smallest p is {comp['smallest_p']:.4f}, so Holm's "
                      f"adjustment over {comp['comparisons']} comparisons cannot fall below {alpha:.2f}: no "
