@@ -51,7 +51,7 @@ import numpy as np
 
 from render.colour.pipeline import simulate_colour
 from render.colour.srgb import srgb_decode, srgb_encode
-from render.depth.derive import depth_camera_view, projector_depth
+from render.depth.derive import depth_camera_and_projector_views, depth_camera_view, projector_depth
 from render.intrinsics import as_intrinsics
 from render.sensors import STAGE_PARAMS, SensorConfig, get_sensor, simulate_depth
 from render.views import depth_chain_sensor, near_infrared_reflectance, register_to_colour
@@ -225,18 +225,24 @@ def _depth_chain(depth: np.ndarray, camera: Intrinsics, sensor: SensorConfig, se
     carried = [a for a in (nir, spec) if a is not None]
     values = np.stack(carried) if carried else None
     proj = None
+    warp_projector = shadow and projector == "warp"
     if native:
         k_depth = sensor.depth_intrinsics
         rgb_from_depth = np.asarray(sensor.depth_from_rgb, dtype=float)
-        view, values = depth_camera_view(depth, camera, k_depth, rgb_from_depth, values)
+        if warp_projector:  # both views in one pass
+            view, values, proj = depth_camera_and_projector_views(
+                depth, camera, k_depth, rgb_from_depth, sensor.device.projector_x_m, values)
+        else:
+            view, values = depth_camera_view(depth, camera, k_depth, rgb_from_depth, values)
         it = iter(values if values is not None else ())
         nir = next(it) if nir is not None else None
         spec = next(it) if spec is not None else None
     else:
         k_depth, rgb_from_depth, view = camera, np.eye(4), depth
-    if shadow and projector == "warp":
-        proj = projector_depth(depth, camera, k_depth, rgb_from_depth,
-                               sensor.device.projector_x_m)
+        if warp_projector:
+            proj = projector_depth(depth, camera, k_depth, rgb_from_depth,
+                                   sensor.device.projector_x_m)
+    if warp_projector:
         meta["projector_depth"] = ("forward-warped from the input depth: surfaces hidden "
                                    "from the input cast no shadow")
     elif shadow:

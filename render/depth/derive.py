@@ -60,35 +60,78 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
     values : (C, target.height, target.width) float32 or None
         0 where the depth is 0.
     """
-    depth = np.ascontiguousarray(depth, dtype=np.float32)
-    if depth.shape != (source.height, source.width):
-        raise ValueError(f"depth has shape {depth.shape}, the source intrinsics describe "
-                         f"{(source.height, source.width)}")
-    pose = np.asarray(target_from_source, dtype=np.float64)
-    if pose.shape != (4, 4):
-        raise ValueError(f"target_from_source must be 4x4, got {pose.shape}")
-    carried = np.zeros((0,) + depth.shape, np.float32) if values is None else \
-        np.ascontiguousarray(values, dtype=np.float32)
-    if carried.ndim != 3 or carried.shape[1:] != depth.shape:
-        raise ValueError(f"values must have shape (C, {depth.shape[0]}, {depth.shape[1]}), "
-                         f"got {carried.shape}")
+    if slope:
+        views, out_values = warp_depth_views(depth, source, target, [target_from_source], values)
+        return views[0], out_values
+    depth, carried, src, dst = _warp_inputs(depth, source, target, values)
+    pose = _pose(target_from_source, "target_from_source")
+    r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
     ratio = max(target.fx / source.fx, target.fy / source.fy)
     n = max(1, math.ceil(ratio))
     offsets = ((np.arange(n, dtype=np.float32) + 0.5) / n - 0.5) * np.float32(ratio)
     if n == 1:
         offsets = np.zeros(1, np.float32)
-    src = np.array([source.fx, source.fy, source.cx, source.cy], np.float32)
-    dst = np.array([target.fx, target.fy, target.cx, target.cy], np.float32)
-    r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
-    if slope:
-        out, out_values = _warp_slope(depth, carried, src, dst, r, t, target.height,
-                                      target.width, np.float32(EDGE_STEP),
-                                      np.float32(FOOTPRINT_MARGIN_PX))
-    else:
-        out, out_values = _warp(depth, carried, src, dst, r, t, offsets, target.height,
-                                target.width)
+    out, out_values = _warp(depth, carried, src, dst, r, t, offsets, target.height, target.width)
     out[out == np.inf] = 0.0
     return out, (out_values if values is not None else None)
+
+
+def warp_depth_views(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
+                     target_from_source: list[np.ndarray], values: np.ndarray | None = None
+                     ) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """:func:`warp_depth` with ``slope`` into one target camera at several poses in one
+    pass over the source pixels (each pixel's slopes found once): the same pixels as a
+    call per pose, in less time.
+
+    Parameters
+    ----------
+    depth : (H, W) float, metres (0 = none), in the ``source`` camera
+    source, target : Intrinsics
+    target_from_source : list of (4, 4) float
+        The poses (:func:`warp_depth`), at least one.
+    values : (C, H, W) float, optional
+        Carried into the first pose's view only.
+
+    Returns
+    -------
+    depths : list of (target.height, target.width) float32, metres, 0 = none, one per pose
+    values : (C, target.height, target.width) float32 or None, of the first pose's view
+    """
+    if len(target_from_source) == 0:
+        raise ValueError("target_from_source must hold at least one pose")
+    depth, carried, src, dst = _warp_inputs(depth, source, target, values)
+    poses = [_pose(p, "target_from_source") for p in target_from_source]
+    rs = np.stack([p[:3, :3] for p in poses]).astype(np.float32)
+    ts = np.stack([p[:3, 3] for p in poses]).astype(np.float32)
+    out, out_values = _warp_slope(depth, carried, src, dst, rs, ts, target.height,
+                                  target.width, np.float32(EDGE_STEP),
+                                  np.float32(FOOTPRINT_MARGIN_PX))
+    out[out == np.inf] = 0.0
+    return list(out), (out_values if values is not None else None)
+
+
+def _pose(pose, name: str) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ValueError(f"{name} must be 4x4, got {pose.shape}")
+    return pose
+
+
+def _warp_inputs(depth, source: Intrinsics, target: Intrinsics, values):
+    """Checked inputs of the warp kernels: float32 depth, (C, H, W) float32 values (C = 0
+    when None), the source's and target's (fx, fy, cx, cy) float32."""
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    if depth.shape != (source.height, source.width):
+        raise ValueError(f"depth has shape {depth.shape}, the source intrinsics describe "
+                         f"{(source.height, source.width)}")
+    carried = np.zeros((0,) + depth.shape, np.float32) if values is None else \
+        np.ascontiguousarray(values, dtype=np.float32)
+    if carried.ndim != 3 or carried.shape[1:] != depth.shape:
+        raise ValueError(f"values must have shape (C, {depth.shape[0]}, {depth.shape[1]}), "
+                         f"got {carried.shape}")
+    src = np.array([source.fx, source.fy, source.cx, source.cy], np.float32)
+    dst = np.array([target.fx, target.fy, target.cx, target.cy], np.float32)
+    return depth, carried, src, dst
 
 
 #: How far past its own footprint (the focal length ratio, in target pixels) a point reaches
@@ -172,11 +215,14 @@ def _warp(depth, values, src, dst, r, t, offsets, height, width):
 
 
 @numba.njit(cache=True, nogil=True)
-def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
-    """The z-buffer of :func:`warp_depth` with ``slope`` in one pass over the source pixels.
-    Returns the depth (inf = none) and the values."""
+def _warp_slope(depth, values, src, dst, rs, ts, height, width, edge, margin):
+    """The z-buffers of :func:`warp_depth` with ``slope`` for P target poses (``rs`` (P, 3,
+    3), ``ts`` (P, 3)) of one target camera in one pass over the source pixels (each pixel's
+    slopes found once). Returns the depths (P, height, width), inf = none, and the values
+    of the first pose's view."""
     h, w = depth.shape
-    out = np.full((height, width), np.inf, dtype=np.float32)
+    poses = rs.shape[0]
+    out = np.full((poses, height, width), np.inf, dtype=np.float32)
     c = values.shape[0]
     out_values = np.zeros((c, height, width), dtype=np.float32)
     one, half = np.float32(1.0), np.float32(0.5)
@@ -188,22 +234,26 @@ def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
             z = depth[i, j]
             if not z > 0:
                 continue
-            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
-            if not zr > 0:
-                continue
             # depth change per target pixel: the source's per pixel over the focal ratio
             su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
             sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
-            v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
-            u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
-            for vv in range(v0, v1 + 1):
-                for uu in range(u0, u1 + 1):
-                    zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
-                    if not (zc > 0 and zc < out[vv, uu]):
-                        continue
-                    out[vv, uu] = zc
-                    for k in range(c):
-                        out_values[k, vv, uu] = values[k, i, j]
+            for p in range(poses):
+                u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, rs[p], ts[p])
+                if not zr > 0:
+                    continue
+                v0 = max(int(np.ceil(v - reach_v)), 0)
+                v1 = min(int(np.floor(v + reach_v)), height - 1)
+                u0 = max(int(np.ceil(u - reach_u)), 0)
+                u1 = min(int(np.floor(u + reach_u)), width - 1)
+                for vv in range(v0, v1 + 1):
+                    for uu in range(u0, u1 + 1):
+                        zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
+                        if not (zc > 0 and zc < out[p, vv, uu]):
+                            continue
+                        out[p, vv, uu] = zc
+                        if p == 0:
+                            for k in range(c):
+                                out_values[k, vv, uu] = values[k, i, j]
     return out, out_values
 
 
@@ -262,6 +312,41 @@ def projector_depth(depth: np.ndarray, camera: Intrinsics, depth_camera: Intrins
     -------
     (h, w) float32, metres, on ``depth_camera``'s grid
     """
-    camera_from_projector = np.asarray(camera_from_depth, float) @ translation(projector_x_m)
-    return warp_depth(depth, camera, depth_camera, np.linalg.inv(camera_from_projector))[0]
+    return warp_depth(depth, camera, depth_camera,
+                      _projector_from_camera(camera_from_depth, projector_x_m))[0]
+
+
+def _projector_from_camera(camera_from_depth: np.ndarray, projector_x_m: float) -> np.ndarray:
+    """(4, 4) pose of ``camera`` in the projector's frame (:func:`projector_depth`)."""
+    return np.linalg.inv(np.asarray(camera_from_depth, float) @ translation(projector_x_m))
+
+
+def depth_camera_and_projector_views(depth: np.ndarray, camera: Intrinsics,
+                                     depth_camera: Intrinsics, camera_from_depth: np.ndarray,
+                                     projector_x_m: float, values: np.ndarray | None = None
+                                     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """:func:`depth_camera_view` (with ``slope``) and :func:`projector_depth` in one pass
+    over ``depth`` (:func:`warp_depth_views`): the same arrays, in less time.
+
+    Parameters
+    ----------
+    depth : (H, W) float, metres (0 = none), of ``camera``
+    camera, depth_camera : Intrinsics
+    camera_from_depth : (4, 4) float
+        Pose of the depth camera in ``camera``'s frame.
+    projector_x_m : float
+        :attr:`render.depth.state.DepthDevice.projector_x_m`.
+    values : (C, H, W) float, optional
+        Carried into the depth camera's view.
+
+    Returns
+    -------
+    view : (h, w) float32 metres, the depth camera's
+    values : (C, h, w) float32 or None, in the depth camera's view
+    projector : (h, w) float32 metres, the projector's, on the depth camera's grid
+    """
+    poses = [np.linalg.inv(camera_from_depth),
+             _projector_from_camera(camera_from_depth, projector_x_m)]
+    (view, projector), out_values = warp_depth_views(depth, camera, depth_camera, poses, values)
+    return view, out_values, projector
 

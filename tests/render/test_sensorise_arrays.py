@@ -13,7 +13,8 @@ from PIL import Image
 
 import render
 from render.colour.pipeline import simulate_colour
-from render.depth.derive import depth_camera_view, projector_depth, warp_depth
+from render.depth.derive import (depth_camera_and_projector_views, depth_camera_view, projector_depth,
+                                 warp_depth, warp_depth_views)
 from render.depth.geometry import incidence_angle
 from render.depth.ir_shadow import projector_shadow, rendered_projector_shadow
 from render.depth_png import kinect_v1_depth_chain
@@ -191,6 +192,23 @@ def test_the_compiled_warp_is_the_software_registration():
         assert ((got > 0) == (want > 0)).mean() > 0.999
         assert (np.abs(got - want) < 1e-3).mean() > 0.999
         assert values.shape == (1,) + got.shape
+
+
+@pytest.mark.parametrize("name", ["kinect_v1", "xtion"])
+def test_both_views_in_one_pass_are_the_views_one_at_a_time(name):
+    sensor = get_sensor(name)
+    k = Intrinsics(320, 240, 262.5, 262.5, 159.5, 119.5)
+    depth = wall_with_box(k) + np.linspace(0.0, 0.3, 320, dtype=np.float32)[None, :]
+    depth[np.random.default_rng(3).random(depth.shape) < 0.05] = 0
+    values = np.stack([depth * 2, depth - 1])
+    kd, pose, px = sensor.depth_intrinsics, np.asarray(sensor.depth_from_rgb), sensor.device.projector_x_m
+    view, carried, proj = depth_camera_and_projector_views(depth, k, kd, pose, px, values)
+    want_view, want_carried = depth_camera_view(depth, k, kd, pose, values)
+    assert np.array_equal(view, want_view) and np.array_equal(carried, want_carried)
+    assert np.array_equal(proj, projector_depth(depth, k, kd, pose, px))
+    assert (view > 0).mean() > 0.5 and (proj > 0).mean() > 0.5
+    with pytest.raises(ValueError, match="at least one pose"):
+        warp_depth_views(depth, k, kd, [])
 
 
 @pytest.mark.parametrize("name", ["kinect_v1", "xtion", "kinect_v2"])
