@@ -13,8 +13,13 @@ from PIL import Image
 
 import render
 from render.colour.pipeline import simulate_colour
-from render.depth.derive import (depth_camera_and_projector_views, depth_camera_view, projector_depth,
-                                 warp_depth, warp_depth_views)
+from render.depth.derive import (
+    depth_camera_and_projector_views,
+    depth_camera_view,
+    projector_depth,
+    warp_depth,
+    warp_depth_views,
+)
 from render.depth.geometry import incidence_angle
 from render.depth.ir_shadow import projector_shadow, rendered_projector_shadow
 from render.depth_png import kinect_v1_depth_chain
