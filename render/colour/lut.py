@@ -15,6 +15,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from render.colour.spectra import WAVELENGTHS, camera_response
@@ -140,7 +141,8 @@ def lookup_response(albedo: np.ndarray, illuminant_name: str, camera: str,
     albedo = np.asarray(albedo)
     if albedo.dtype != np.uint8 or albedo.shape[-1] != 3:
         raise ValueError(f"albedo must be (..., 3) uint8, got {albedo.dtype} {albedo.shape}")
-    return times_matrix(_DECODE[albedo], matrix)
+    flat = np.ascontiguousarray(albedo).reshape(-1, 3)
+    return _decoded_times_matrix(flat, _DECODE, matrix).reshape(albedo.shape)
 
 
 def times_matrix(rgb: np.ndarray, matrix: np.ndarray) -> np.ndarray:
@@ -149,11 +151,39 @@ def times_matrix(rgb: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     BLAS picks its kernel by the arrays' memory alignment, and kernels round differently
     (fused multiply-add or not), so ``@`` gave pixels that differed in the last bit from run to
     run, and a pixel at a rounding boundary a code apart: the bytes of a dataset must not.
+    Each output is ``(r * m[0] + g * m[1]) + b * m[2]`` in ``rgb``'s precision, products and
+    sums each rounded (compiled for float32 pixels, without fused multiply-adds).
     """
     m = np.asarray(matrix, dtype=rgb.dtype)
+    if rgb.dtype == np.float32 and m.shape == (3, 3) and rgb.shape[-1:] == (3,):
+        flat = np.ascontiguousarray(rgb).reshape(-1, 3)
+        return _times_matrix(flat, np.ascontiguousarray(m)).reshape(rgb.shape)
     out = rgb[..., 0:1] * m[0]
     out += rgb[..., 1:2] * m[1]
     out += rgb[..., 2:3] * m[2]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _times_matrix(rgb, m):
+    """(N, 3) float32 ``rgb`` times (3, 3) ``m`` in :func:`times_matrix`'s order."""
+    out = np.empty(rgb.shape, dtype=np.float32)
+    for p in range(rgb.shape[0]):
+        r, g, b = rgb[p, 0], rgb[p, 1], rgb[p, 2]
+        for k in range(3):
+            out[p, k] = r * m[0, k] + g * m[1, k] + b * m[2, k]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _decoded_times_matrix(codes, decode, m):
+    """(N, 3) uint8 ``codes`` decoded by the table ``decode`` (256,) float32, times (3, 3)
+    float32 ``m`` in :func:`times_matrix`'s order."""
+    out = np.empty(codes.shape, dtype=np.float32)
+    for p in range(codes.shape[0]):
+        r, g, b = decode[codes[p, 0]], decode[codes[p, 1]], decode[codes[p, 2]]
+        for k in range(3):
+            out[p, k] = r * m[0, k] + g * m[1, k] + b * m[2, k]
     return out
 
 
