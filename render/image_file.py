@@ -72,17 +72,37 @@ def read_image(path: str | os.PathLike, what: str = "image", **options) -> np.nd
     """
     path = require_regular_file(path)
     try:
-        with Image.open(path) as image:
-            width, height = image.size
+        image = Image.open(path)
     except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:
         raise ValueError(f"{path}: not a readable {what} ({exc})") from None
-    if width * height > MAX_IMAGE_PIXELS:
-        raise ValueError(f"{path}: {what} of {width} x {height} pixels is larger than the "
-                         f"{MAX_IMAGE_PIXELS / 1e6:.0f}-megapixel cap (MAX_IMAGE_PIXELS)")
+    with image:
+        width, height = image.size
+        if width * height > MAX_IMAGE_PIXELS:
+            raise ValueError(f"{path}: {what} of {width} x {height} pixels is larger than the "
+                             f"{MAX_IMAGE_PIXELS / 1e6:.0f}-megapixel cap (MAX_IMAGE_PIXELS)")
+        if not options and (image.format, image.mode) in DIRECT_MODES and getattr(image, "n_frames", 1) == 1:
+            return _decoded(image, path, what)
     try:
         return np.asarray(iio.imread(path, **options))
     except Exception as exc:  # noqa: BLE001  (decoders raise many types on damaged data)
         raise ValueError(f"{path}: not a readable {what} ({type(exc).__name__}: {exc})") from None
+
+
+#: (format, mode) pairs that :func:`read_image` decodes with Pillow at once, the arrays
+#: ``imageio.v3.imread`` gives for them (which it would reach through its plugin search and
+#: a second opening of the file: a few milliseconds a frame); other files go through
+#: imageio (palettes, 32-bit PNGs, TIFF and the rest).
+DIRECT_MODES = frozenset({("PNG", "L"), ("PNG", "RGB"), ("PNG", "RGBA"), ("PNG", "I;16"),
+                          ("JPEG", "L"), ("JPEG", "RGB")})
+
+
+def _decoded(image: Image.Image, path: Path, what: str) -> np.ndarray:
+    """The pixels of an opened image of :data:`DIRECT_MODES`, a writeable array."""
+    try:
+        pixels = np.asarray(image)
+    except Exception as exc:  # noqa: BLE001  (decoders raise many types on damaged data)
+        raise ValueError(f"{path}: not a readable {what} ({type(exc).__name__}: {exc})") from None
+    return pixels if pixels.flags.writeable else np.array(pixels)
 
 
 def read_mask(path: str | os.PathLike, shape: tuple[int, int]) -> np.ndarray:

@@ -73,6 +73,23 @@ def test_what_is_no_image_file_is_a_named_error(tmp_path):
 GOOD = [[500.0, 0.0, 31.5], [0.0, 510.0, 23.5], [0.0, 0.0, 1.0]]
 
 
+@pytest.mark.parametrize("name, pixels", [
+    ("grey.png", np.arange(48, dtype=np.uint8).reshape(6, 8)),
+    ("rgb.png", np.arange(144, dtype=np.uint8).reshape(6, 8, 3)),
+    ("rgba.png", np.arange(192, dtype=np.uint8).reshape(6, 8, 4)),
+    ("depth.png", (np.arange(48, dtype=np.uint16) * 1361).reshape(6, 8)),
+    ("rgb.jpg", np.arange(144, dtype=np.uint8).reshape(6, 8, 3)),
+    ("grey.jpg", np.arange(48, dtype=np.uint8).reshape(6, 8)),
+    ("frames.png", np.arange(96, dtype=np.uint8).reshape(2, 6, 8))])  # animated: through imageio
+def test_images_read_as_imageio_reads_them(tmp_path, name, pixels):
+    path = tmp_path / name
+    iio.imwrite(path, pixels, **({"is_batch": True} if name == "frames.png" else {}))
+    want = iio.imread(path)
+    got = read_image(path)
+    assert got.dtype == want.dtype and got.flags.writeable
+    np.testing.assert_array_equal(got, want)
+
+
 def test_from_k_reads_a_pinhole_matrix():
     k = Intrinsics.from_K(GOOD, 64, 48)
     assert (k.fx, k.fy, k.cx, k.cy, k.width, k.height) == (500.0, 510.0, 31.5, 23.5, 64, 48)
