@@ -49,10 +49,34 @@ def hash_files(root: str | os.PathLike, paths) -> tuple[str, int, int]:
     for name in names:
         path = root / name
         size = path.stat().st_size
-        digest.update(name.encode("utf-8") + b"\0")
-        digest.update(size.to_bytes(8, "little"))
+        _update_header(digest, name, size)
         with open(path, "rb") as fh:
             while chunk := fh.read(_CHUNK):
                 digest.update(chunk)
         total += size
     return digest.hexdigest(), len(names), total
+
+
+def hash_contents(files: dict[str, bytes]) -> tuple[str, int, int]:
+    """The hash :func:`hash_files` gives files holding ``files`` (relative POSIX path to
+    bytes), from the bytes in memory.
+
+    Returns
+    -------
+    (hex digest, number of files, total bytes)
+    """
+    digest = hashlib.sha256()
+    total = 0
+    for name in sorted(files):
+        data = files[name]
+        _update_header(digest, name, len(data))
+        digest.update(data)
+        total += len(data)
+    return digest.hexdigest(), len(files), total
+
+
+def _update_header(digest, name: str, size: int) -> None:
+    """A file's part of the hash before its bytes: its path, a NUL, its size (8 bytes, little
+    endian)."""
+    digest.update(name.encode("utf-8") + b"\0")
+    digest.update(size.to_bytes(8, "little"))

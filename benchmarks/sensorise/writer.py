@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.dataset.hashing import hash_files
+from benchmarks.dataset.hashing import hash_contents, hash_files
 from render.bop import PATHS, scene_path, to_uint16_mm
 from render.png import fast_png_bytes
 from sim.serialize import dumps, read_json, write_json
@@ -114,7 +114,7 @@ def write_frame(out: Path, ref: FrameRef, files: dict[str, bytes]) -> tuple[str,
         for name, data in files.items():
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / name).write_bytes(data)
-        digest = hash_files(tmp, files)
+        digest = hash_contents(files)  # the bytes just written
         for name in sorted(files, key=lambda n: n == last):
             (scene / name).parent.mkdir(parents=True, exist_ok=True)
             os.replace(tmp / name, scene / name)

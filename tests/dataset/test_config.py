@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from benchmarks.dataset import DatasetConfig, config_hash, hash_scene_dir, load_config, parse_config
+from benchmarks.dataset.hashing import hash_contents, hash_files
 
 TOML = """
 count = 5
@@ -118,3 +119,11 @@ def test_content_hash_sees_every_change(tmp_path):
     assert hash_scene_dir(tmp_path)[0] == base
     (tmp_path / "rgb" / "a.png").rename(tmp_path / "rgb" / "c.png")
     assert hash_scene_dir(tmp_path)[0] != base
+
+
+def test_content_hash_of_bytes_in_memory_is_that_of_the_files(tmp_path):
+    files = {"rgb/a.png": b"abc", "b.json": b"{}", "depth/000001.png": bytes(range(256)) * 9}
+    for name, data in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_bytes(data)
+    assert hash_contents(files) == hash_scene_dir(tmp_path) == hash_files(tmp_path, list(files))
