@@ -60,12 +60,14 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
     values : (C, target.height, target.width) float32 or None
         0 where the depth is 0.
     """
-    if slope:
-        views, out_values = warp_depth_views(depth, source, target, [target_from_source], values)
-        return views[0], out_values
     depth, carried, src, dst = _warp_inputs(depth, source, target, values)
     pose = _pose(target_from_source, "target_from_source")
     r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
+    if slope:
+        out, out_values = _warp_slope(depth, carried, src, dst, r, t, target.height, target.width,
+                                      np.float32(EDGE_STEP), np.float32(FOOTPRINT_MARGIN_PX))
+        out[out == np.inf] = 0.0
+        return out, (out_values if values is not None else None)
     ratio = max(target.fx / source.fx, target.fy / source.fy)
     n = max(1, math.ceil(ratio))
     offsets = ((np.arange(n, dtype=np.float32) + 0.5) / n - 0.5) * np.float32(ratio)
@@ -76,38 +78,38 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
     return out, (out_values if values is not None else None)
 
 
-def warp_depth_views(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
-                     target_from_source: list[np.ndarray], values: np.ndarray | None = None
-                     ) -> tuple[list[np.ndarray], np.ndarray | None]:
-    """:func:`warp_depth` with ``slope`` into one target camera at several poses in one
-    pass over the source pixels (each pixel's slopes found once): the same pixels as a
-    call per pose, in less time.
+def warp_depth_pair(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
+                    target_from_source: np.ndarray, second_from_source: np.ndarray,
+                    values: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`warp_depth` with ``slope`` into one target camera at two poses in one pass over
+    the source pixels (each pixel's slopes found once): the arrays of a call per pose, in
+    less time.
 
     Parameters
     ----------
     depth : (H, W) float, metres (0 = none), in the ``source`` camera
     source, target : Intrinsics
-    target_from_source : list of (4, 4) float
-        The poses (:func:`warp_depth`), at least one.
+    target_from_source, second_from_source : (4, 4) float
+        The two poses (:func:`warp_depth`).
     values : (C, H, W) float, optional
         Carried into the first pose's view only.
 
     Returns
     -------
-    depths : list of (target.height, target.width) float32, metres, 0 = none, one per pose
+    depth, second : (target.height, target.width) float32, metres, 0 = none
     values : (C, target.height, target.width) float32 or None, of the first pose's view
     """
-    if len(target_from_source) == 0:
-        raise ValueError("target_from_source must hold at least one pose")
     depth, carried, src, dst = _warp_inputs(depth, source, target, values)
-    poses = [_pose(p, "target_from_source") for p in target_from_source]
-    rs = np.stack([p[:3, :3] for p in poses]).astype(np.float32)
-    ts = np.stack([p[:3, 3] for p in poses]).astype(np.float32)
-    out, out_values = _warp_slope(depth, carried, src, dst, rs, ts, target.height,
-                                  target.width, np.float32(EDGE_STEP),
-                                  np.float32(FOOTPRINT_MARGIN_PX))
+    first = _pose(target_from_source, "target_from_source")
+    second = _pose(second_from_source, "second_from_source")
+    out, out2, out_values = _warp_slope_pair(
+        depth, carried, src, dst, first[:3, :3].astype(np.float32), first[:3, 3].astype(np.float32),
+        second[:3, :3].astype(np.float32), second[:3, 3].astype(np.float32), target.height,
+        target.width, np.float32(EDGE_STEP), np.float32(FOOTPRINT_MARGIN_PX))
     out[out == np.inf] = 0.0
-    return list(out), (out_values if values is not None else None)
+    out2[out2 == np.inf] = 0.0
+    return out, out2, (out_values if values is not None else None)
 
 
 def _pose(pose, name: str) -> np.ndarray:
@@ -215,14 +217,11 @@ def _warp(depth, values, src, dst, r, t, offsets, height, width):
 
 
 @numba.njit(cache=True, nogil=True)
-def _warp_slope(depth, values, src, dst, rs, ts, height, width, edge, margin):
-    """The z-buffers of :func:`warp_depth` with ``slope`` for P target poses (``rs`` (P, 3,
-    3), ``ts`` (P, 3)) of one target camera in one pass over the source pixels (each pixel's
-    slopes found once). Returns the depths (P, height, width), inf = none, and the values
-    of the first pose's view."""
+def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
+    """The z-buffer of :func:`warp_depth` with ``slope`` in one pass over the source pixels.
+    Returns the depth (inf = none) and the values."""
     h, w = depth.shape
-    poses = rs.shape[0]
-    out = np.full((poses, height, width), np.inf, dtype=np.float32)
+    out = np.full((height, width), np.inf, dtype=np.float32)
     c = values.shape[0]
     out_values = np.zeros((c, height, width), dtype=np.float32)
     one, half = np.float32(1.0), np.float32(0.5)
@@ -234,27 +233,73 @@ def _warp_slope(depth, values, src, dst, rs, ts, height, width, edge, margin):
             z = depth[i, j]
             if not z > 0:
                 continue
+            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
+            if not zr > 0:
+                continue
             # depth change per target pixel: the source's per pixel over the focal ratio
             su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
             sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
-            for p in range(poses):
-                u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, rs[p], ts[p])
-                if not zr > 0:
-                    continue
-                v0 = max(int(np.ceil(v - reach_v)), 0)
-                v1 = min(int(np.floor(v + reach_v)), height - 1)
-                u0 = max(int(np.ceil(u - reach_u)), 0)
-                u1 = min(int(np.floor(u + reach_u)), width - 1)
-                for vv in range(v0, v1 + 1):
-                    for uu in range(u0, u1 + 1):
-                        zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
-                        if not (zc > 0 and zc < out[p, vv, uu]):
-                            continue
-                        out[p, vv, uu] = zc
-                        if p == 0:
-                            for k in range(c):
-                                out_values[k, vv, uu] = values[k, i, j]
+            v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
+            u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
+            for vv in range(v0, v1 + 1):
+                for uu in range(u0, u1 + 1):
+                    zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
+                    if not (zc > 0 and zc < out[vv, uu]):
+                        continue
+                    out[vv, uu] = zc
+                    for k in range(c):
+                        out_values[k, vv, uu] = values[k, i, j]
     return out, out_values
+
+
+@numba.njit(cache=True, nogil=True)
+def _warp_slope_pair(depth, values, src, dst, r, t, r2, t2, height, width, edge, margin):
+    """:func:`_warp_slope` into two poses of one target camera (``r, t`` and ``r2, t2``) in
+    one pass, each pixel's slopes found once; the values go to the first pose's view only.
+    Returns both depths (inf = none) and the first's values."""
+    h, w = depth.shape
+    out = np.full((height, width), np.inf, dtype=np.float32)
+    out2 = np.full((height, width), np.inf, dtype=np.float32)
+    out_values = np.zeros((values.shape[0], height, width), dtype=np.float32)
+    none = np.zeros((0, height, width), dtype=np.float32)
+    one, half = np.float32(1.0), np.float32(0.5)
+    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
+    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
+    reach_u, reach_v = half / per_u + margin, half / per_v + margin
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
+            u2, v2, zr2 = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r2, t2)
+            if not (zr > 0 or zr2 > 0):
+                continue
+            su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
+            sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
+            if zr > 0:
+                _splat(out, out_values, values, i, j, u, v, zr, su, sv, reach_u, reach_v)
+            if zr2 > 0:
+                _splat(out2, none, values, i, j, u2, v2, zr2, su, sv, reach_u, reach_v)
+    return out, out2, out_values
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _splat(out, out_values, values, i, j, u, v, zr, su, sv, reach_u, reach_v):
+    """Write source pixel (i, j), at target (u, v) with depth ``zr`` and slopes (su, sv) per
+    target pixel, into the z-buffer ``out`` over its footprint (the values of its channels
+    with it, for as many channels as ``out_values`` has)."""
+    height, width = out.shape
+    v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
+    u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
+    for vv in range(v0, v1 + 1):
+        for uu in range(u0, u1 + 1):
+            zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
+            if not (zc > 0 and zc < out[vv, uu]):
+                continue
+            out[vv, uu] = zc
+            for k in range(out_values.shape[0]):
+                out_values[k, vv, uu] = values[k, i, j]
 
 
 def translation(x: float, y: float = 0.0, z: float = 0.0) -> np.ndarray:
@@ -326,7 +371,7 @@ def depth_camera_and_projector_views(depth: np.ndarray, camera: Intrinsics,
                                      projector_x_m: float, values: np.ndarray | None = None
                                      ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     """:func:`depth_camera_view` (with ``slope``) and :func:`projector_depth` in one pass
-    over ``depth`` (:func:`warp_depth_views`): the same arrays, in less time.
+    over ``depth`` (:func:`warp_depth_pair`): the same arrays, in less time.
 
     Parameters
     ----------
@@ -345,8 +390,8 @@ def depth_camera_and_projector_views(depth: np.ndarray, camera: Intrinsics,
     values : (C, h, w) float32 or None, in the depth camera's view
     projector : (h, w) float32 metres, the projector's, on the depth camera's grid
     """
-    poses = [np.linalg.inv(camera_from_depth),
-             _projector_from_camera(camera_from_depth, projector_x_m)]
-    (view, projector), out_values = warp_depth_views(depth, camera, depth_camera, poses, values)
+    view, projector, out_values = warp_depth_pair(
+        depth, camera, depth_camera, np.linalg.inv(camera_from_depth),
+        _projector_from_camera(camera_from_depth, projector_x_m), values)
     return view, out_values, projector
 

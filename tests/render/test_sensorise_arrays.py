@@ -18,7 +18,6 @@ from render.depth.derive import (
     depth_camera_view,
     projector_depth,
     warp_depth,
-    warp_depth_views,
 )
 from render.depth.geometry import incidence_angle
 from render.depth.ir_shadow import projector_shadow, rendered_projector_shadow
@@ -212,8 +211,6 @@ def test_both_views_in_one_pass_are_the_views_one_at_a_time(name):
     assert np.array_equal(view, want_view) and np.array_equal(carried, want_carried)
     assert np.array_equal(proj, projector_depth(depth, k, kd, pose, px))
     assert (view > 0).mean() > 0.5 and (proj > 0).mean() > 0.5
-    with pytest.raises(ValueError, match="at least one pose"):
-        warp_depth_views(depth, k, kd, [])
 
 
 @pytest.mark.parametrize("name", ["kinect_v1", "xtion", "kinect_v2"])
