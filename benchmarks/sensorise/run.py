@@ -26,6 +26,7 @@ from benchmarks.dataset.backends import BACKENDS, task_results
 from benchmarks.dataset.lock import dataset_lock
 from sim.versions import versions
 
+from .allocator import keep_freed_memory
 from .manifest import config_hash, existing_records, read_manifest, run_config, scene_folders, write_manifest
 from .readers import FrameRef, open_input
 from .transform import _sensorise_frame, check_depth_in_range, check_sensor, frame_seed, transform_name
@@ -72,6 +73,7 @@ def sensorise_task(payload: dict, out: str, ref: FrameRef, timings: dict | None 
     manifest record. ``timings``, when given, receives the seconds of ``read``,
     ``sensorise`` and ``write`` (encode, write, hash)."""
     t = timings if timings is not None else {}
+    keep_freed_memory()
     start = time.perf_counter()
     frame = _dataset(payload["input"], payload["intrinsics"]).read(ref)
     t["read"] = time.perf_counter() - start
