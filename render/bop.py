@@ -45,6 +45,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import imageio.v3 as iio
+import numba
 import numpy as np
 
 from render.frame import Frame
@@ -99,12 +100,29 @@ def to_uint16_mm(depth_m: np.ndarray, depth_scale: float = 1.0) -> np.ndarray:
         When a depth does not fit in uint16 (never clamped silently).
     """
     depth_m = np.asarray(depth_m, dtype=np.float64)
-    units = np.rint(np.where(depth_m > 0, depth_m * 1000.0 / depth_scale, 0.0))
-    top = float(units.max()) if units.size else 0.0
-    if top > np.iinfo(np.uint16).max:
+    units, top = _units(np.ascontiguousarray(depth_m).reshape(-1), float(depth_scale))
+    if not top <= np.iinfo(np.uint16).max:
         raise ValueError(f"depth {top * depth_scale / 1000:.3f} m overflows uint16 with "
                          f"depth_scale {depth_scale} mm (max {65535 * depth_scale / 1000:.3f} m)")
-    return units.astype(np.uint16)
+    return units.reshape(depth_m.shape)
+
+
+@numba.njit(cache=True, nogil=True)
+def _units(depth_m, depth_scale):
+    """(N,) uint16 ``rint(depth_m * 1000 / depth_scale)`` where ``depth_m`` > 0, else 0
+    (float64, ties to even), and the largest unit (the uint16 values are meaningful only
+    when it fits)."""
+    out = np.zeros(depth_m.shape, dtype=np.uint16)
+    top = 0.0
+    for p in range(depth_m.shape[0]):
+        x = depth_m[p]
+        if x > 0:
+            u = np.rint(x * 1000.0 / depth_scale)
+            if not u <= top:
+                top = u
+            if u <= 65535.0:
+                out[p] = np.uint16(u)
+    return out, top
 
 
 def from_uint16_mm(raw: np.ndarray, depth_scale: float = 1.0) -> np.ndarray:

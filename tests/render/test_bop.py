@@ -142,3 +142,15 @@ def test_preview_shows_colour_depth_and_masks(tmp_path):
     assert np.all(depth_panel[:, :5] == NO_DATA)  # no data is visible as such
     path = write_preview(frames, tmp_path / "preview.png")
     assert path.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("depth_scale", [1.0, 0.1, 0.25])
+def test_uint16_units_are_the_rounded_numpy_units(depth_scale):
+    depth = (np.random.default_rng(4).random((48, 64)) * 6 - 1).astype(np.float32)
+    depth[0, :6] = [np.nan, -np.inf, 0.0, -0.0, 0.0005, 0.0015]  # none, none, ..., ties to even
+    depth = np.minimum(depth, 6.0 * depth_scale)
+    units = np.where(depth.astype(np.float64) > 0, depth.astype(np.float64) * 1000.0 / depth_scale, 0.0)
+    np.testing.assert_array_equal(to_uint16_mm(depth, depth_scale), np.rint(units).astype(np.uint16))
+    assert to_uint16_mm(np.zeros((0, 3))).shape == (0, 3)
+    with pytest.raises(ValueError, match="depth 67.500 m overflows uint16"):  # the largest named
+        to_uint16_mm(np.array([[1.0, 66.0, 67.5, np.inf * 0]]))
