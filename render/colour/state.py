@@ -73,7 +73,7 @@ class ColourState:
             raw = camera_response(self.reflectance, self.illuminant, self.camera)
         else:
             raw = lookup_response(self.albedo, self.illuminant, self.camera, self.recovery)
-        return (raw * self.shading[..., None]).astype(np.float32)
+        return (raw * self.shading[..., None]).astype(np.float32, copy=False)
 
     @property
     def encoded(self) -> np.ndarray:
