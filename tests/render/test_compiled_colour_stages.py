@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import types
 
+import colour_demosaicing
 import numpy as np
 import pytest
 from scipy.ndimage import correlate1d
 
-from render.colour import foi2008
+from render.colour import cfa, foi2008
 from render.colour.lut import _DECODE, linear_form, lookup_response, times_matrix
 
 
@@ -80,3 +81,14 @@ def test_sensor_noise_gives_the_numpy_expression_bits(shape, correlation_px):
     foi2008.sensor_noise(state, np.random.default_rng(5), 4000.0, 8.0, (1, 2, 1), correlation_px)
     got = state.cfa if mosaic else state.linear
     assert got.shape == shape and np.array_equal(bits(got), bits(want))
+
+
+@pytest.mark.parametrize("pattern", ["RGGB", "BGGR", "GRBG", "GBRG"])
+@pytest.mark.parametrize("shape", [(40, 52), (7, 9)])
+def test_malvar_demosaic_gives_colour_demosaicing_bits(pattern, shape):
+    mosaic = np.random.default_rng(6).random(shape, dtype=np.float32)
+    p = cfa._DEMOSAIC_PAD
+    want = colour_demosaicing.demosaicing_CFA_Bayer_Malvar2004(np.pad(mosaic, p, mode="reflect"), pattern)
+    want = np.clip(want[p:-p, p:-p], 0, None).astype(np.float32)
+    got = cfa.demosaic_cfa(mosaic, pattern, "malvar2004")
+    assert got.shape == shape + (3,) and np.array_equal(bits(got), bits(want))
