@@ -1,5 +1,5 @@
 """PNG files encoded for speed: one filter for every row, chosen by the image's kind, and
-deflate at level 1.
+deflate at level 1 (colour with zlib's run-length strategy).
 
 Written here rather than through Pillow because Pillow filters each row adaptively, which at
 zlib level 1 costs 2-3 times deflate's own time on a 640x480 frame (``docs/performance.md``);
@@ -42,7 +42,9 @@ def fast_png_bytes(image: np.ndarray, level: int = 1) -> bytes:
     bytes
         8-bit greyscale, 16-bit greyscale or 8-bit truecolour PNG, not interlaced. Colour rows
         are Sub-filtered (neighbouring pixels alike: 25% smaller and faster to deflate than
-        unfiltered), masks and depth left unfiltered (their runs deflate well as they are).
+        unfiltered) and deflated with runs only (``Z_RLE``: a sensor's noisy colour has few
+        longer matches, whose search took half the time at level 1 for larger files), masks
+        and depth left unfiltered (their runs deflate well as they are).
     """
     image = np.asarray(image)
     channels = 1 if image.ndim == 2 else (image.shape[2] if image.ndim == 3 else 0)
@@ -64,5 +66,7 @@ def fast_png_bytes(image: np.ndarray, level: int = 1) -> bytes:
         raw[:, 0] = _NONE
         raw[:, 1:] = rows
     header = struct.pack(">IIBBBBB", w, h, bits, _COLOUR_TYPE[channels], 0, 0, 0)
-    return (_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", zlib.compress(raw.tobytes(), int(level)))
-            + _chunk(b"IEND", b""))
+    strategy = zlib.Z_RLE if channels == 3 else zlib.Z_DEFAULT_STRATEGY
+    deflate = zlib.compressobj(int(level), zlib.DEFLATED, zlib.MAX_WBITS, 8, strategy)
+    data = deflate.compress(raw.tobytes()) + deflate.flush()
+    return _SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zlib
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -33,3 +35,18 @@ def test_a_noisy_colour_frame_stays_near_pillows_size():
 def test_other_images_are_refused_by_name(bad):
     with pytest.raises(ValueError, match="image must be"):
         fast_png_bytes(bad)
+
+
+def test_grey_images_are_deflated_at_zlibs_default_strategy():
+    image = np.random.default_rng(1).integers(0, 65535, size=(12, 16), endpoint=True).astype(np.uint16)
+    rows = image.astype(">u2").view(np.uint8).reshape(12, -1)
+    raw = np.concatenate([np.zeros((12, 1), np.uint8), rows], axis=1).tobytes()  # filter None
+    assert zlib.compress(raw, 1) in fast_png_bytes(image)
+
+
+def test_colour_is_deflated_with_runs_only():
+    image = np.random.default_rng(2).integers(0, 255, size=(12, 16, 3), endpoint=True).astype(np.uint8)
+    rows = image.reshape(12, -1)
+    raw = np.concatenate([np.ones((12, 1), np.uint8), rows[:, :3], rows[:, 3:] - rows[:, :-3]], axis=1)
+    deflate = zlib.compressobj(1, zlib.DEFLATED, zlib.MAX_WBITS, 8, zlib.Z_RLE)
+    assert deflate.compress(raw.tobytes()) + deflate.flush() in fast_png_bytes(image)
