@@ -60,35 +60,80 @@ def warp_depth(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
     values : (C, target.height, target.width) float32 or None
         0 where the depth is 0.
     """
-    depth = np.ascontiguousarray(depth, dtype=np.float32)
-    if depth.shape != (source.height, source.width):
-        raise ValueError(f"depth has shape {depth.shape}, the source intrinsics describe "
-                         f"{(source.height, source.width)}")
-    pose = np.asarray(target_from_source, dtype=np.float64)
-    if pose.shape != (4, 4):
-        raise ValueError(f"target_from_source must be 4x4, got {pose.shape}")
-    carried = np.zeros((0,) + depth.shape, np.float32) if values is None else \
-        np.ascontiguousarray(values, dtype=np.float32)
-    if carried.ndim != 3 or carried.shape[1:] != depth.shape:
-        raise ValueError(f"values must have shape (C, {depth.shape[0]}, {depth.shape[1]}), "
-                         f"got {carried.shape}")
+    depth, carried, src, dst = _warp_inputs(depth, source, target, values)
+    pose = _pose(target_from_source, "target_from_source")
+    r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
+    if slope:
+        out, out_values = _warp_slope(depth, carried, src, dst, r, t, target.height, target.width,
+                                      np.float32(EDGE_STEP), np.float32(FOOTPRINT_MARGIN_PX))
+        out[out == np.inf] = 0.0
+        return out, (out_values if values is not None else None)
     ratio = max(target.fx / source.fx, target.fy / source.fy)
     n = max(1, math.ceil(ratio))
     offsets = ((np.arange(n, dtype=np.float32) + 0.5) / n - 0.5) * np.float32(ratio)
     if n == 1:
         offsets = np.zeros(1, np.float32)
-    src = np.array([source.fx, source.fy, source.cx, source.cy], np.float32)
-    dst = np.array([target.fx, target.fy, target.cx, target.cy], np.float32)
-    r, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
-    if slope:
-        out, out_values = _warp_slope(depth, carried, src, dst, r, t, target.height,
-                                      target.width, np.float32(EDGE_STEP),
-                                      np.float32(FOOTPRINT_MARGIN_PX))
-    else:
-        out, out_values = _warp(depth, carried, src, dst, r, t, offsets, target.height,
-                                target.width)
+    out, out_values = _warp(depth, carried, src, dst, r, t, offsets, target.height, target.width)
     out[out == np.inf] = 0.0
     return out, (out_values if values is not None else None)
+
+
+def warp_depth_pair(depth: np.ndarray, source: Intrinsics, target: Intrinsics,
+                    target_from_source: np.ndarray, second_from_source: np.ndarray,
+                    values: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`warp_depth` with ``slope`` into one target camera at two poses in one pass over
+    the source pixels (each pixel's slopes found once): the arrays of a call per pose, in
+    less time.
+
+    Parameters
+    ----------
+    depth : (H, W) float, metres (0 = none), in the ``source`` camera
+    source, target : Intrinsics
+    target_from_source, second_from_source : (4, 4) float
+        The two poses (:func:`warp_depth`).
+    values : (C, H, W) float, optional
+        Carried into the first pose's view only.
+
+    Returns
+    -------
+    depth, second : (target.height, target.width) float32, metres, 0 = none
+    values : (C, target.height, target.width) float32 or None, of the first pose's view
+    """
+    depth, carried, src, dst = _warp_inputs(depth, source, target, values)
+    first = _pose(target_from_source, "target_from_source")
+    second = _pose(second_from_source, "second_from_source")
+    out, out2, out_values = _warp_slope_pair(
+        depth, carried, src, dst, first[:3, :3].astype(np.float32), first[:3, 3].astype(np.float32),
+        second[:3, :3].astype(np.float32), second[:3, 3].astype(np.float32), target.height,
+        target.width, np.float32(EDGE_STEP), np.float32(FOOTPRINT_MARGIN_PX))
+    out[out == np.inf] = 0.0
+    out2[out2 == np.inf] = 0.0
+    return out, out2, (out_values if values is not None else None)
+
+
+def _pose(pose, name: str) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ValueError(f"{name} must be 4x4, got {pose.shape}")
+    return pose
+
+
+def _warp_inputs(depth, source: Intrinsics, target: Intrinsics, values):
+    """Checked inputs of the warp kernels: float32 depth, (C, H, W) float32 values (C = 0
+    when None), the source's and target's (fx, fy, cx, cy) float32."""
+    depth = np.ascontiguousarray(depth, dtype=np.float32)
+    if depth.shape != (source.height, source.width):
+        raise ValueError(f"depth has shape {depth.shape}, the source intrinsics describe "
+                         f"{(source.height, source.width)}")
+    carried = np.zeros((0,) + depth.shape, np.float32) if values is None else \
+        np.ascontiguousarray(values, dtype=np.float32)
+    if carried.ndim != 3 or carried.shape[1:] != depth.shape:
+        raise ValueError(f"values must have shape (C, {depth.shape[0]}, {depth.shape[1]}), "
+                         f"got {carried.shape}")
+    src = np.array([source.fx, source.fy, source.cx, source.cy], np.float32)
+    dst = np.array([target.fx, target.fy, target.cx, target.cy], np.float32)
+    return depth, carried, src, dst
 
 
 #: How far past its own footprint (the focal length ratio, in target pixels) a point reaches
@@ -207,6 +252,56 @@ def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
     return out, out_values
 
 
+@numba.njit(cache=True, nogil=True)
+def _warp_slope_pair(depth, values, src, dst, r, t, r2, t2, height, width, edge, margin):
+    """:func:`_warp_slope` into two poses of one target camera (``r, t`` and ``r2, t2``) in
+    one pass, each pixel's slopes found once; the values go to the first pose's view only.
+    Returns both depths (inf = none) and the first's values."""
+    h, w = depth.shape
+    out = np.full((height, width), np.inf, dtype=np.float32)
+    out2 = np.full((height, width), np.inf, dtype=np.float32)
+    out_values = np.zeros((values.shape[0], height, width), dtype=np.float32)
+    none = np.zeros((0, height, width), dtype=np.float32)
+    one, half = np.float32(1.0), np.float32(0.5)
+    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
+    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
+    reach_u, reach_v = half / per_u + margin, half / per_v + margin
+    for i in range(h):
+        for j in range(w):
+            z = depth[i, j]
+            if not z > 0:
+                continue
+            u, v, zr = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r, t)
+            u2, v2, zr2 = _target(i, j, z, inv_fx, inv_fy, cx, cy, dst, r2, t2)
+            if not (zr > 0 or zr2 > 0):
+                continue
+            su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
+            sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
+            if zr > 0:
+                _splat(out, out_values, values, i, j, u, v, zr, su, sv, reach_u, reach_v)
+            if zr2 > 0:
+                _splat(out2, none, values, i, j, u2, v2, zr2, su, sv, reach_u, reach_v)
+    return out, out2, out_values
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _splat(out, out_values, values, i, j, u, v, zr, su, sv, reach_u, reach_v):
+    """Write source pixel (i, j), at target (u, v) with depth ``zr`` and slopes (su, sv) per
+    target pixel, into the z-buffer ``out`` over its footprint (the values of its channels
+    with it, for as many channels as ``out_values`` has)."""
+    height, width = out.shape
+    v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
+    u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
+    for vv in range(v0, v1 + 1):
+        for uu in range(u0, u1 + 1):
+            zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
+            if not (zc > 0 and zc < out[vv, uu]):
+                continue
+            out[vv, uu] = zc
+            for k in range(out_values.shape[0]):
+                out_values[k, vv, uu] = values[k, i, j]
+
+
 def translation(x: float, y: float = 0.0, z: float = 0.0) -> np.ndarray:
     """(4, 4) float64 pose of a pure translation, metres."""
     pose = np.eye(4)
@@ -262,6 +357,41 @@ def projector_depth(depth: np.ndarray, camera: Intrinsics, depth_camera: Intrins
     -------
     (h, w) float32, metres, on ``depth_camera``'s grid
     """
-    camera_from_projector = np.asarray(camera_from_depth, float) @ translation(projector_x_m)
-    return warp_depth(depth, camera, depth_camera, np.linalg.inv(camera_from_projector))[0]
+    return warp_depth(depth, camera, depth_camera,
+                      _projector_from_camera(camera_from_depth, projector_x_m))[0]
+
+
+def _projector_from_camera(camera_from_depth: np.ndarray, projector_x_m: float) -> np.ndarray:
+    """(4, 4) pose of ``camera`` in the projector's frame (:func:`projector_depth`)."""
+    return np.linalg.inv(np.asarray(camera_from_depth, float) @ translation(projector_x_m))
+
+
+def depth_camera_and_projector_views(depth: np.ndarray, camera: Intrinsics,
+                                     depth_camera: Intrinsics, camera_from_depth: np.ndarray,
+                                     projector_x_m: float, values: np.ndarray | None = None
+                                     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """:func:`depth_camera_view` (with ``slope``) and :func:`projector_depth` in one pass
+    over ``depth`` (:func:`warp_depth_pair`): the same arrays, in less time.
+
+    Parameters
+    ----------
+    depth : (H, W) float, metres (0 = none), of ``camera``
+    camera, depth_camera : Intrinsics
+    camera_from_depth : (4, 4) float
+        Pose of the depth camera in ``camera``'s frame.
+    projector_x_m : float
+        :attr:`render.depth.state.DepthDevice.projector_x_m`.
+    values : (C, H, W) float, optional
+        Carried into the depth camera's view.
+
+    Returns
+    -------
+    view : (h, w) float32 metres, the depth camera's
+    values : (C, h, w) float32 or None, in the depth camera's view
+    projector : (h, w) float32 metres, the projector's, on the depth camera's grid
+    """
+    view, projector, out_values = warp_depth_pair(
+        depth, camera, depth_camera, np.linalg.inv(camera_from_depth),
+        _projector_from_camera(camera_from_depth, projector_x_m), values)
+    return view, out_values, projector
 
