@@ -239,16 +239,7 @@ def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
             # depth change per target pixel: the source's per pixel over the focal ratio
             su = _slope_at(depth, i, j, 0, 1, z, edge) * per_u
             sv = _slope_at(depth, i, j, 1, 0, z, edge) * per_v
-            v0, v1 = max(int(np.ceil(v - reach_v)), 0), min(int(np.floor(v + reach_v)), height - 1)
-            u0, u1 = max(int(np.ceil(u - reach_u)), 0), min(int(np.floor(u + reach_u)), width - 1)
-            for vv in range(v0, v1 + 1):
-                for uu in range(u0, u1 + 1):
-                    zc = zr + su * (np.float32(uu) - u) + sv * (np.float32(vv) - v)
-                    if not (zc > 0 and zc < out[vv, uu]):
-                        continue
-                    out[vv, uu] = zc
-                    for k in range(c):
-                        out_values[k, vv, uu] = values[k, i, j]
+            _splat(out, out_values, values, i, j, u, v, zr, su, sv, reach_u, reach_v)
     return out, out_values
 
 
