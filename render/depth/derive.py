@@ -224,10 +224,7 @@ def _warp_slope(depth, values, src, dst, r, t, height, width, edge, margin):
     out = np.full((height, width), np.inf, dtype=np.float32)
     c = values.shape[0]
     out_values = np.zeros((c, height, width), dtype=np.float32)
-    one, half = np.float32(1.0), np.float32(0.5)
-    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
-    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
-    reach_u, reach_v = half / per_u + margin, half / per_v + margin
+    inv_fx, inv_fy, cx, cy, per_u, per_v, reach_u, reach_v = _slope_constants(src, dst, margin)
     for i in range(h):
         for j in range(w):
             z = depth[i, j]
@@ -253,10 +250,7 @@ def _warp_slope_pair(depth, values, src, dst, r, t, r2, t2, height, width, edge,
     out2 = np.full((height, width), np.inf, dtype=np.float32)
     out_values = np.zeros((values.shape[0], height, width), dtype=np.float32)
     none = np.zeros((0, height, width), dtype=np.float32)
-    one, half = np.float32(1.0), np.float32(0.5)
-    inv_fx, inv_fy, cx, cy = one / src[0], one / src[1], src[2], src[3]
-    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
-    reach_u, reach_v = half / per_u + margin, half / per_v + margin
+    inv_fx, inv_fy, cx, cy, per_u, per_v, reach_u, reach_v = _slope_constants(src, dst, margin)
     for i in range(h):
         for j in range(w):
             z = depth[i, j]
@@ -273,6 +267,17 @@ def _warp_slope_pair(depth, values, src, dst, r, t, r2, t2, height, width, edge,
             if zr2 > 0:
                 _splat(out2, none, values, i, j, u2, v2, zr2, su, sv, reach_u, reach_v)
     return out, out2, out_values
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _slope_constants(src, dst, margin):
+    """What the slope warps need of the two cameras (``src``, ``dst``: fx, fy, cx, cy): the
+    source's inverse focal lengths and centre, the source pixels per target pixel along u and
+    v, and how far a point's footprint reaches, target pixels."""
+    one, half = np.float32(1.0), np.float32(0.5)
+    per_u, per_v = src[0] / dst[0], src[1] / dst[1]
+    return (one / src[0], one / src[1], src[2], src[3], per_u, per_v,
+            half / per_u + margin, half / per_v + margin)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
