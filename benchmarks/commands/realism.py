@@ -4,7 +4,6 @@ marked assumptions to the real frames and writes a sensor profile (benchmarks/re
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import logging
 import sys
@@ -45,22 +44,13 @@ from .common import (
     add_ycb_root,
     env_ycb_root,
     non_negative_int,
+    positive_int,
     sensor_profile,
 )
 
 log = logging.getLogger(__name__)
 
 AGAINST = ("frames", "builtin")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def register(subparsers) -> None:
@@ -90,7 +80,7 @@ def register(subparsers) -> None:
     parser.add_argument("--depth-scale", type=float, default=None, metavar="UNITS",
                         help="depth units per metre of bare, TUM and Open3D folders (TUM: 5000); "
                              "depth whose median is not 0.2-20 m away is refused")
-    parser.add_argument("--max-real", type=_positive_int, default=3, metavar="N",
+    parser.add_argument("--max-real", type=positive_int, default=3, metavar="N",
                         help="real frames to measure (default 3): the folder is listed, and only the "
                              "frames at positions round(i (n-1) / (N-1)) of its n are read, the "
                              "first and the last among them")
@@ -115,7 +105,7 @@ def register(subparsers) -> None:
     parser.add_argument("--id-map", default="ycb",
                         help=f"with twins: what the real BOP obj_ids mean, {' or '.join(ID_MAPS)} "
                              "or a JSON file {\"id\": \"class\"} (default: ycb)")
-    parser.add_argument("--max-sim", type=_positive_int, default=8, metavar="N",
+    parser.add_argument("--max-sim", type=positive_int, default=8, metavar="N",
                         help="frames of --sim to measure, spread as --max-real (default 8)")
     parser.add_argument("--fit", action="store_true",
                         help="fit the sensor's marked assumptions (exposure, white balance, tone "
@@ -126,11 +116,11 @@ def register(subparsers) -> None:
                         help="with --fit: the BOP scene of the real frames held out of the fit and "
                              "judged after it (default: the last scene when the frames come from "
                              "two or more, else every second frame)")
-    parser.add_argument("--scenes", type=_positive_int, default=2, metavar="S",
+    parser.add_argument("--scenes", type=positive_int, default=2, metavar="S",
                         help="simulated table scenes (default 2; the first also gives the room view)")
-    parser.add_argument("--views", type=_positive_int, default=2, metavar="V",
+    parser.add_argument("--views", type=positive_int, default=2, metavar="V",
                         help="views per table scene (default 2)")
-    parser.add_argument("--objects", type=_positive_int, default=4, metavar="K",
+    parser.add_argument("--objects", type=positive_int, default=4, metavar="K",
                         help="objects per table scene (default 4)")
     parser.add_argument("--background", choices=("room", "void"), default="room",
                         help="what surrounds the simulated tables (default room: floor and walls)")

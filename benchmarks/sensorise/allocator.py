@@ -10,6 +10,7 @@ size), the time goes.
 from __future__ import annotations
 
 import ctypes
+import functools
 
 #: mallopt's parameters (glibc's malloc.h).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
@@ -19,17 +20,13 @@ MMAP_THRESHOLD = 32 << 20
 #: Free memory at the heap's top kept rather than returned, bytes (256 MiB).
 TRIM_THRESHOLD = 256 << 20
 
-_DONE: list[bool] = []
 
-
+@functools.cache
 def keep_freed_memory() -> bool:
     """Set :data:`MMAP_THRESHOLD` and :data:`TRIM_THRESHOLD` in this process's malloc, once;
     whether they are set (False where the C library has no glibc ``mallopt``: the default
     allocator stays, only slower)."""
-    if not _DONE:
-        _DONE.append(_mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
-                      and _mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
-    return _DONE[0]
+    return _mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) and _mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD)
 
 
 def _mallopt(param: int, value: int) -> bool:

@@ -10,10 +10,13 @@ from benchmarks.sensorise import allocator
 
 
 def test_freed_memory_is_kept_once_per_process(monkeypatch):
-    monkeypatch.setattr(allocator, "_DONE", [])
     calls = []
     monkeypatch.setattr(allocator, "_mallopt", lambda param, value: calls.append((param, value)) or True)
-    assert allocator.keep_freed_memory() and allocator.keep_freed_memory()
+    allocator.keep_freed_memory.cache_clear()
+    try:
+        assert allocator.keep_freed_memory() and allocator.keep_freed_memory()
+    finally:
+        allocator.keep_freed_memory.cache_clear()
     assert calls == [(allocator._M_MMAP_THRESHOLD, allocator.MMAP_THRESHOLD),
                      (allocator._M_TRIM_THRESHOLD, allocator.TRIM_THRESHOLD)]
 
